@@ -1,0 +1,1 @@
+"""Onboard sliding-mode autopilot for small marine vehicles (MAVLink companion computer)."""

@@ -1,0 +1,1 @@
+"""Simulated marine vehicles and a MAVLink autopilot that behaves like ArduPilot."""

@@ -1,0 +1,75 @@
+"""Actuators of the simulated plant: PWM in, force or angle out.
+
+Thrusters: the PWM-to-thrust table (T200 data scaled to the battery voltage, or a linear
+curve with a dead band), then a first-order lag on thrust.  Rudders: angle- and
+rate-limited servo.  Roll-moment actuators (fins): linear in PWM, first-order lag.
+PWM maps linearly over 1100..1900 us with 1500 neutral for every kind.
+
+This is the plant's own forward map; the companion's allocator inverts its own copy of the
+data, so a closed-loop test checks one against the other.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+
+import numpy as np
+
+from companion.config.vehicle import Actuator
+from companion.frames import KGF_N
+from companion.thruster_data import (PWM_HALF_RANGE_US, PWM_MAX_US, PWM_MIN_US, PWM_NEUTRAL_US,
+                                     T200_MAX_FORWARD_N, T200_MAX_REVERSE_N, T200_MAX_VOLTAGE_V,
+                                     T200_PWM_US, T200_THRUST_KGF_12V)
+
+
+def thrust_table(actuator: Actuator, voltage_v: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(pwm_us, thrust_n) breakpoints for a thruster at the given battery voltage."""
+    if actuator.curve == "t200":
+        # The 12 V table's shape, each side scaled to the maximum published for the voltage
+        # (its reverse side is weaker: the forward/reverse asymmetry).
+        fwd = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_FORWARD_N))
+        rev = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_REVERSE_N))
+        fwd_scale = fwd / (T200_THRUST_KGF_12V[-1] * KGF_N)
+        rev_scale = rev / (-T200_THRUST_KGF_12V[0] * KGF_N)
+        thrust = tuple(k * KGF_N * (fwd_scale if k > 0 else rev_scale) for k in T200_THRUST_KGF_12V)
+        return T200_PWM_US, thrust
+    db = actuator.deadband_us
+    return ((PWM_MIN_US, PWM_NEUTRAL_US - db, PWM_NEUTRAL_US + db, PWM_MAX_US),
+            (-actuator.max_reverse_n, 0.0, 0.0, actuator.max_forward_n))
+
+
+def interp_scalar(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
+    """np.interp for one float, without numpy's call overhead (clamps at the ends)."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, x)
+    x0, x1 = xs[i - 1], xs[i]
+    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
+
+
+def lag_factor(lag_s: float, dt_s: float) -> float:
+    """Exact discretisation of a first-order lag held over one step."""
+    return 1.0 if lag_s <= 0.0 else 1.0 - math.exp(-dt_s / lag_s)
+
+
+def normalized_pwm(pwm_us):
+    """-1 .. 1 from 1100 .. 1900 us (floats or arrays)."""
+    return np.clip((pwm_us - PWM_NEUTRAL_US) / PWM_HALF_RANGE_US, -1.0, 1.0)
+
+
+def thruster_geometry(a: Actuator) -> tuple[float, float, float, float]:
+    """Generalised force per newton of thrust: (X, Y, N, K), thrust deduction included."""
+    az = math.radians(a.azimuth_deg)
+    fx, fy = math.cos(az), math.sin(az)
+    return (1.0 - a.thrust_deduction) * fx, fy, a.x_m * fy - a.y_m * fx, -a.z_m * fy
+
+
+def rudder_coefficients(a: Actuator, rho_kg_m3: float) -> tuple[float, float, float]:
+    """Rudder force per (rad, u_r|u_r|): lift Y = -1/2 rho A C_L delta u|u| (positive delta
+    turns the boat to starboard when the rudder is aft), N = x_R Y, and the drag
+    X = -1/2 rho A C_D delta^2 u|u| returned per rad^2."""
+    q = 0.5 * rho_kg_m3 * a.area_m2
+    y = -q * a.lift_slope_per_rad
+    return -q * a.drag_coefficient_per_rad2, y, a.x_m * y

@@ -1,0 +1,34 @@
+"""The ``sitl`` command."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def _cmd_bench(args) -> int:
+    from sitl.bench import bench
+    records = bench(repeats=args.repeats)
+    if args.json:
+        print(json.dumps(records, indent=1))
+    else:
+        for r in records:
+            print(f"{r['vehicle']:<11} {r['mode']:<6} n={r['n']:<6} {r['steps_per_s']:>12,.0f} vehicle-steps/s")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="sitl", description="Marine-vehicle simulator speaking MAVLink like ArduPilot")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("bench", help="dynamics throughput, single vehicle and batch")
+    p.add_argument("--json", action="store_true", help="print records as JSON")
+    p.add_argument("--repeats", type=int, default=5)
+    p.set_defaults(func=_cmd_bench)
+    from sitl.demo import add_demo_parser
+    add_demo_parser(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
