@@ -24,6 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true", help="print records as JSON")
     p.add_argument("--repeats", type=int, default=5)
     p.set_defaults(func=_cmd_bench)
+    from sitl.run import add_run_parser
+    add_run_parser(sub)
     from sitl.demo import add_demo_parser
     add_demo_parser(sub)
     args = parser.parse_args(argv)
