@@ -56,6 +56,7 @@ class Autopilot:
         self.rc = RcInput()
         self.mode = self.profile.initial_mode
         self.armed = False
+        self.armed_at_s = 0.0
         self.servo_set: dict[int, int] = {}
         self.outputs = [0] * MAX_SERVO_CHANNELS
         self.mission = MissionStore(home.lat_deg, home.lon_deg, home.alt_m)
@@ -129,6 +130,7 @@ class Autopilot:
                 self.statustext(f, mavlink.MAV_SEVERITY_CRITICAL)
             return FAILED
         self.armed = True
+        self.armed_at_s = self.now_s
         self.statustext("Throttle armed")
         return ACCEPTED
 
@@ -194,7 +196,7 @@ class Autopilot:
             self.failsafe.discard("gcs")
             self.statustext("GCS Failsafe Cleared")
         if self.profile.name == "sub" and self.armed and p["FS_PILOT_INPUT"]:
-            since = self.last_pilot_s if self.last_pilot_s is not None else self._armed_at()
+            since = max(self.last_pilot_s or 0.0, self.armed_at_s)
             if now - since > p["FS_PILOT_TIMEOUT"] and "pilot" not in self.failsafe:
                 self.failsafe.add("pilot")
                 self.statustext("Lost manual control", mavlink.MAV_SEVERITY_CRITICAL)
@@ -202,9 +204,6 @@ class Autopilot:
                     self.disarm("pilot input failsafe")
         if "pilot" in self.failsafe and (not self.armed or (self.last_pilot_s and now - self.last_pilot_s < 0.1)):
             self.failsafe.discard("pilot")
-
-    def _armed_at(self) -> float:
-        return self.now_s
 
     def _failsafe_action(self, kind: str) -> None:
         action = int(self.params["FS_ACTION"])
