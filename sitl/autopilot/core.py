@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from companion.config.vehicle import Vehicle
 from companion.frames import EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned
 from sitl.autopilot.mission import MissionItem, MissionStore, UploadSession
-from sitl.autopilot.mixer import mix
+from sitl.autopilot.mixer import mix, normalize_rc
 from sitl.autopilot.params import MAX_SERVO_CHANNELS, default_params
 from sitl.autopilot.profiles import profile_for_frame
 from sitl.autopilot.rc_input import RcInput
@@ -553,11 +553,13 @@ class Autopilot:
                                           gps.satellites)
         if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
             ground = math.hypot(vn, ve)
-            thr_ch = int(p["RCMAP_THROTTLE"])
-            throttle = int(round(100 * abs((self.outputs[thr_ch - 1] or 1500) - 1500) / 400.0)) if self.armed else 0
+            thr_ch = int(p["RCMAP_THROTTLE"]) if self.profile.name == "rover" else 5  # Sub: forward stick
+            active = self.armed and self.mode in self.profile.manual_modes
+            throttle = int(round(100 * abs(normalize_rc(self.rc.value(thr_ch), thr_ch, p)))) if active else 0
             return mav.vfr_hud_encode(ground, ground, int(round(math.degrees(x[HEADING]))) % 360, min(100, throttle), 0.0, 0.0)
         if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
-            health = SENSORS
+            # no fence configured: ArduPilot still reports the fence bit healthy (not breached)
+            health = SENSORS | mavlink.MAV_SYS_STATUS_GEOFENCE
             if gps is None or gps.fix_type < 3:
                 health &= ~mavlink.MAV_SYS_STATUS_SENSOR_GPS
             if self.rc.last_input_s is None or self.now_s - self.rc.last_input_s > RADIO_LOSS_S:
