@@ -124,6 +124,12 @@ def parse_section(cls: type, data: Any, file: str | Path, prefix: str = "") -> A
             if data[name] is None:
                 kwargs[name] = None
                 continue
+            if set(args) == {float, str}:  # a number or a keyword; the section's checker validates it
+                value = data[name]
+                if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+                    raise ConfigError(file, key, f"must be a number or text, got {type(value).__name__}")
+                kwargs[name] = float(value) if isinstance(value, (int, float)) else value
+                continue
             ftype = args[0]
         kwargs[name] = _parse_value(f, ftype, data[name], file, key)
     return cls(**kwargs)

@@ -1,0 +1,187 @@
+"""From generalised command to actuator PWM: pure, with the thrust state it models carried along.
+
+Physical vehicles (``ForceAllocator``): a weighted least-squares split of the commanded
+(X, Y, N, K) over thrusters, rudders and roll actuators from the vehicle's geometry; the
+weights select the DOFs the profile controls.  Thrusters slower than the target response
+time are overdriven through the companion's model of their lag, and the fast ones fill
+in what the slow ones do not deliver yet.  Forces become PWM through the companion's own
+inverse of the thruster curve at the battery voltage (the dead band is jumped, not fed).
+Identified vehicles (``PatternAllocator``): input gains applied to the step-test patterns.
+Both report, per DOF, whether the command was limited (+1 / -1), for anti-windup.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from companion.config.identified import IdentifiedVehicle
+from companion.config.vehicle import Vehicle
+from companion.frames import KGF_N, RHO_WATER_KG_M3
+from companion.thruster_data import (PWM_HALF_RANGE_US, PWM_NEUTRAL_US, T200_MAX_FORWARD_N, T200_MAX_REVERSE_N,
+                                     T200_MAX_VOLTAGE_V, T200_PWM_US, T200_THRUST_KGF_12V)
+
+DOFS = ("X", "Y", "N", "K")
+
+
+@dataclass(frozen=True)
+class InverseCurve:
+    """Thrust (N) -> PWM (us).  Each side is monotonic; zero thrust is neutral and any non-zero
+    thrust starts at the edge of the dead band, so small commands are not swallowed."""
+    pos_thrust: tuple[float, ...]
+    pos_pwm: tuple[float, ...]
+    neg_thrust: tuple[float, ...]   # ascending (most negative first)
+    neg_pwm: tuple[float, ...]
+    max_forward_n: float
+    max_reverse_n: float
+
+    def pwm(self, thrust_n: float) -> float:
+        if thrust_n > 1e-6:
+            return float(np.interp(thrust_n, self.pos_thrust, self.pos_pwm))
+        if thrust_n < -1e-6:
+            return float(np.interp(thrust_n, self.neg_thrust, self.neg_pwm))
+        return PWM_NEUTRAL_US
+
+
+def inverse_curve(actuator, voltage_v: float) -> InverseCurve:
+    if actuator.curve == "t200":
+        fwd = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_FORWARD_N))
+        rev = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_REVERSE_N))
+        pos = [(p, k * KGF_N * fwd / (T200_THRUST_KGF_12V[-1] * KGF_N)) for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k > 0]
+        neg = [(p, k * KGF_N * rev / (-T200_THRUST_KGF_12V[0] * KGF_N)) for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k < 0]
+        band_hi = min(p for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k == 0 and p > 1500)
+        band_lo = max(p for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k == 0 and p < 1500)
+        pos_pwm, pos_t = [band_hi] + [p for p, _ in pos], [0.0] + [t for _, t in pos]
+        neg_sorted = sorted(neg, key=lambda pt: pt[1])
+        neg_pwm, neg_t = [p for p, _ in neg_sorted] + [band_lo], [t for _, t in neg_sorted] + [0.0]
+        return InverseCurve(tuple(pos_t), tuple(pos_pwm), tuple(neg_t), tuple(neg_pwm), fwd, rev)
+    db = actuator.deadband_us
+    return InverseCurve((0.0, actuator.max_forward_n), (PWM_NEUTRAL_US + db, PWM_NEUTRAL_US + PWM_HALF_RANGE_US),
+                        (-actuator.max_reverse_n, 0.0), (PWM_NEUTRAL_US - PWM_HALF_RANGE_US, PWM_NEUTRAL_US - db),
+                        actuator.max_forward_n, actuator.max_reverse_n)
+
+
+@dataclass(frozen=True)
+class AllocationResult:
+    pwm_us: tuple[float, ...]
+    limits: dict[str, int]              # per DOF: +1 / -1 when the achieved command fell short
+    outputs: tuple[float, ...]          # thrust N / rudder rad / moment N m, as commanded
+    achieved: tuple[float, float, float, float]
+
+
+class ForceAllocator:
+    """Pure apart from its model of the actuators' own state (thrust lags), which it returns."""
+
+    def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0):
+        self.vehicle = vehicle
+        self.sway_weight = sway_weight
+        self.response_time_s = response_time_s
+        self.kinds = [a.kind for a in vehicle.actuators]
+        self.curves = [inverse_curve(a, vehicle.battery.voltage_v) if a.kind == "thruster" else None
+                       for a in vehicle.actuators]
+        self.length_m = vehicle.hull.length_m
+        cols, lo, hi = [], [], []
+        for a, curve in zip(vehicle.actuators, self.curves):
+            if a.kind == "thruster":
+                az = math.radians(a.azimuth_deg)
+                fx, fy = math.cos(az), math.sin(az)
+                cols.append(((1 - a.thrust_deduction) * fx, fy, a.x_m * fy - a.y_m * fx, -a.z_m * fy))
+                lo.append(-curve.max_reverse_n)
+                hi.append(curve.max_forward_n)
+            elif a.kind == "rudder":
+                cols.append((0.0, 0.0, 0.0, 0.0))  # depends on speed: filled in each tick
+                lo.append(-math.radians(a.max_angle_deg))
+                hi.append(math.radians(a.max_angle_deg))
+            else:
+                cols.append((0.0, 0.0, 0.0, 1.0))
+                lo.append(-a.max_moment_n_m)
+                hi.append(a.max_moment_n_m)
+        self.b_static = np.array(cols, float).T  # (4, n)
+        self.lo, self.hi = np.array(lo), np.array(hi)
+        self.lags = np.array([a.lag_s if a.kind == "thruster" else 0.0 for a in vehicle.actuators])
+        self.slow = self.lags > response_time_s
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(len(self.kinds))
+
+    def _b(self, surge_m_s: float) -> np.ndarray:
+        b = self.b_static.copy()
+        for i, a in enumerate(self.vehicle.actuators):
+            if a.kind == "rudder":
+                # lift per rad: Y = -1/2 rho A C_L u|u| delta, N = x_R Y (positive delta turns to starboard)
+                y = -0.5 * RHO_WATER_KG_M3 * a.area_m2 * a.lift_slope_per_rad * surge_m_s * abs(surge_m_s)
+                b[:, i] = (0.0, y, a.x_m * y, 0.0)
+        return b
+
+    def _weights(self, dofs: tuple[str, ...]) -> np.ndarray:
+        scale = {"X": 1.0, "Y": self.sway_weight, "N": 1.0 / self.length_m, "K": 1.0 / self.length_m}
+        return np.array([scale[d] * (1.0 if d in dofs else 1e-3) for d in DOFS])
+
+    @staticmethod
+    def _solve(b, w, tau, lo, hi):
+        """Weighted least squares with a little damping, then clipped to the limits."""
+        if b.shape[1] == 0:
+            return np.zeros(0)
+        bw = w[:, None] * b
+        u = np.linalg.solve(bw.T @ bw + 1e-9 * np.eye(b.shape[1]), bw.T @ (w * tau))
+        return np.clip(u, lo, hi)
+
+    def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
+                 thrust_state: np.ndarray, dt: float) -> tuple[AllocationResult, np.ndarray]:
+        tau = np.array(tau, float)
+        b, w = self._b(surge_m_s), self._weights(dofs)
+        u_all = self._solve(b, w, tau, self.lo, self.hi)
+        decay = np.where(self.lags > 0, 1.0 - np.exp(-dt / np.maximum(self.lags, 1e-9)), 1.0)
+        u_cmd = u_all.copy()
+        slow = self.slow
+        if slow.any():
+            # overdrive the slow ones so their modelled thrust reaches the target in response_time_s
+            gain = self.lags[slow] / self.response_time_s
+            u_cmd[slow] = np.clip(thrust_state[slow] + (u_all[slow] - thrust_state[slow]) * gain,
+                                  self.lo[slow], self.hi[slow])
+            predicted_slow = thrust_state[slow] + (u_cmd[slow] - thrust_state[slow]) * decay[slow]
+            fast = ~slow
+            if fast.any():
+                residual = tau - b[:, slow] @ predicted_slow
+                u_cmd[fast] = self._solve(b[:, fast], w, residual, self.lo[fast], self.hi[fast])
+        new_state = thrust_state + (u_cmd - thrust_state) * decay
+        achieved = b @ new_state
+        limits = {}
+        for i, d in enumerate(DOFS):
+            short = tau[i] - b[i] @ u_all
+            limits[d] = 0 if abs(short) <= 0.02 * abs(tau[i]) + 1e-6 else (1 if short > 0 else -1)
+        pwm = tuple(self._pwm(i, u_cmd[i]) for i in range(len(u_cmd)))
+        return AllocationResult(pwm, limits, tuple(float(v) for v in u_cmd), tuple(float(v) for v in achieved)), new_state
+
+    def _pwm(self, i: int, value: float) -> float:
+        kind = self.kinds[i]
+        if kind == "thruster":
+            return self.curves[i].pwm(value)
+        return PWM_NEUTRAL_US + PWM_HALF_RANGE_US * value / self.hi[i]
+
+    def neutral(self) -> tuple[float, ...]:
+        return tuple(PWM_NEUTRAL_US for _ in self.kinds)
+
+
+class PatternAllocator:
+    """Identified vehicles: axis gain g in -1..1 -> PWM offsets 400 us x weight x g per actuator."""
+
+    def __init__(self, vehicle: IdentifiedVehicle):
+        self.vehicle = vehicle
+        self.names = [a.name for a in vehicle.actuators]
+
+    def allocate(self, gains: dict[str, float]) -> AllocationResult:
+        offsets = [0.0] * len(self.names)
+        limits = {}
+        for axis_name, g in gains.items():
+            axis = getattr(self.vehicle, axis_name)
+            clipped = max(-1.0, min(1.0, g))
+            limits[axis_name] = 0 if clipped == g else (1 if g > 1 else -1)
+            for p in axis.pattern:
+                offsets[self.names.index(p.actuator)] += PWM_HALF_RANGE_US * p.weight * clipped
+        pwm = tuple(max(1100.0, min(1900.0, PWM_NEUTRAL_US + o)) for o in offsets)
+        return AllocationResult(pwm, limits, tuple(offsets), (0.0, 0.0, 0.0, 0.0))
+
+    def neutral(self) -> tuple[float, ...]:
+        return tuple(PWM_NEUTRAL_US for _ in self.names)

@@ -1,0 +1,98 @@
+"""Controller parameter files (``params/controllers/*.yaml``): schema and loader.
+
+Sliding-mode gains follow the papers: a reaching rate ``eta`` (the gain K is derived from
+it and the model's inertia, seed 000 eqs. (14)/(26), seed 001 eqs. (30)-(34)) unless ``k``
+is given; a boundary layer of width ``phi`` with ``sat(S/phi)`` or ``S/(|S| + alpha)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from companion.config.schema import ConfigError, choice, load_yaml_file, number, parse_section, text
+
+PROFILES = ("surge-heading", "surge-roll", "station-keeping", "waypoints")
+BOUNDARY = ("sat", "sigmoid")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SmcGains:
+    """First-order SMC on a rate (S = x - x_d)."""
+    eta: float = number(0.0, 1e4, default=1.0, doc="reaching rate, units of x per s")
+    k: float | None = number(0.0, 1e7, default=None, doc="switching gain in output units; default from eta")
+    phi: float = number(1e-6, 1e4, default=0.1, doc="boundary-layer width (sat) or alpha (sigmoid)")
+    boundary: str = choice(BOUNDARY, default="sat")
+    integral_per_s: float = number(0.0, 100.0, default=0.0,
+                                   doc="integral of S added to the surface (1/s); 0 = none; frozen when saturated")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HeadingLoop:
+    gain_per_s: float = number(0.01, 20.0, default=0.5, doc="yaw-rate set-point per radian of heading error")
+    max_yaw_rate_deg_s: float = number(0.1, 360.0, default=20.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PositionSmc:
+    """Seed 002 eqs. (9)-(16) rebuilt: sigma = S11 e + S12 e_dot + integral(e)."""
+    s11: float = number(1e-6, 1e4, default=2.0, doc="s")
+    s12: float = number(1e-6, 1e4, default=2.0, doc="s^2")
+    eta: float = number(0.0, 1e4, default=0.2)
+    k: float | None = number(0.0, 1e7, default=None)
+    alpha: float = number(1e-6, 1e4, default=0.5, doc="sigma/(|sigma| + alpha) boundary")
+    max_speed_m_s: float = number(0.01, 20.0, default=0.5, doc="limits e_dot used in sigma far from the point")
+    integral_limit_m_s: float = number(0.0, 1e4, default=20.0, doc="|integral(e)| bound, m s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class StationKeeping:
+    along: PositionSmc = field(default_factory=PositionSmc)
+    lateral: PositionSmc = field(default_factory=PositionSmc)
+    actuator_time_constant_s: float = number(0.05, 30.0, default=1.0,
+                                             doc="slow thrusters are overdriven to respond in this time")
+    lateral_weight: float = number(0.0, 1.0, default=1.0,
+                                   doc="allocation priority of the sway force against yaw (a bow thruster "
+                                       "that also yaws the hull gets little)")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Guidance:
+    lookahead_m: float = number(0.5, 1000.0, default=8.0, doc="line-of-sight lookahead distance")
+    acceptance_radius_m: float = number(0.1, 1000.0, default=3.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SafetyLimits:
+    heartbeat_timeout_s: float = number(0.2, 30.0, default=1.5)
+    attitude_max_age_s: float = number(0.02, 10.0, default=0.5)
+    position_max_age_s: float = number(0.1, 30.0, default=1.5)
+    overrun_periods: float = number(1.0, 100.0, default=3.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Controller:
+    name: str = text()
+    profile: str = choice(PROFILES)
+    rate_hz: float = number(10.0, 200.0, default=50.0)
+    surge: SmcGains = field(default_factory=SmcGains)
+    sway: SmcGains = field(default_factory=SmcGains)
+    yaw_rate: SmcGains = field(default_factory=SmcGains)
+    roll_rate: SmcGains = field(default_factory=SmcGains)
+    heading: HeadingLoop = field(default_factory=HeadingLoop)
+    station: StationKeeping = field(default_factory=StationKeeping)
+    guidance: Guidance = field(default_factory=Guidance)
+    safety: SafetyLimits = field(default_factory=SafetyLimits)
+    source: str = text(default="")
+
+
+CONTROLLER_DIR = Path(__file__).resolve().parents[2] / "params" / "controllers"
+
+
+def load_controller(name_or_path: str | Path) -> Controller:
+    p = Path(name_or_path)
+    if not (p.suffix in (".yaml", ".yml") or p.exists()):
+        p = CONTROLLER_DIR / f"{name_or_path}.yaml"
+    return parse_section(Controller, load_yaml_file(p), p)
+
+
+__all__ = ["Controller", "ConfigError", "load_controller", "SmcGains", "PositionSmc"]

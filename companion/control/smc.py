@@ -1,0 +1,94 @@
+"""Sliding-mode control laws of the three seed papers, in one reusable form.
+
+Rate SMC (first order, n = 1): for a rate x with model x_dot = f + b u,
+    S = x - x_d,  sigma = S + k_i * integral(S)               (integral optional)
+    u = u_eq - K * B(sigma),  u_eq = (x_d_dot - f - k_i S) / b,  K = |eta / b| unless given
+This is seed 000 eq. (14) (surge, b = 1/(m - X_udot)) and eq. (26) (roll), seed 001
+eq. (30) (b = T_1 (1 - h)), eq. (32) (b = T_2 Y_d + T_3 N_d) and eq. (34) (b = T_4 Y_d + T_5 N_d).
+B is sat(sigma/phi) or sigma/(|sigma| + alpha) (seed 002 eq. (16)).
+
+Position SMC with integral servo (seed 002 eqs. (9)-(16), rebuilt from the standard
+equivalent-control derivation because the source's matrices are garbled):
+    sigma = S11 e + S12 e_dot + z,  z = integral(e),  e = x - x_d,  plant e_ddot = f + b u
+    sigma_dot = 0  ->  u_eq = -(S11 e_dot + e + S12 f) / (S12 b),  u = u_eq - K1 B(sigma)
+In sliding mode S12 s^2 + S11 s + 1 = 0: stable for S11, S12 > 0.
+
+Heading, seed 002 eq. (17): u2 = -K2 sigma2 / (|sigma2| + alpha2), sigma2 = S21 (theta - theta_r) + theta_dot.
+
+Anti-windup: the integral only runs inside the boundary layer (|S| <= phi; during reaching
+the switching term does the work, and integrating a large S there only winds up), and
+``limit``, the allocator's report from the previous tick (+1 the command hit its upper
+limit, -1 its lower, 0 free), stops it growing in the direction that pushes into the limit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from companion.config.controller import PositionSmc, SmcGains
+from companion.frames import wrap_pi
+
+
+def boundary(sigma: float, width: float, kind: str) -> float:
+    if kind == "sat":
+        x = sigma / width
+        return -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
+    return sigma / (abs(sigma) + width)
+
+
+@dataclass(frozen=True)
+class SmcDiagnostics:
+    s: float            # S (or sigma for position), the sliding variable
+    surface: float      # sigma including the integral term
+    equivalent: float   # u_eq
+    switching: float    # -K B(sigma)
+    gain: float         # K
+    integral: float
+
+
+def _integrate(integral: float, s: float, dt: float, limit: int, b: float, bound: float = math.inf) -> float:
+    # the switching term moves u against sign(s * b); freeze if that direction is saturated
+    push = -1 if s * b > 0 else 1 if s * b < 0 else 0
+    if limit != 0 and push == limit:
+        return integral
+    return max(-bound, min(bound, integral + s * dt))
+
+
+def rate_smc(x: float, x_d: float, f: float, b: float, gains: SmcGains, integral: float, dt: float,
+             x_d_dot: float = 0.0, limit: int = 0) -> tuple[float, float, SmcDiagnostics]:
+    """Returns (command u, new integral, diagnostics)."""
+    s = x - x_d
+    ki = gains.integral_per_s
+    surface = s + ki * integral
+    u_eq = (x_d_dot - f - ki * s) / b
+    k = gains.k if gains.k is not None else abs(gains.eta / b)
+    u_sw = -k * boundary(surface, gains.phi, gains.boundary)
+    if ki > 0:
+        new_integral = _integrate(integral, s, dt, limit, b) if abs(s) <= gains.phi else integral
+    else:
+        new_integral = 0.0
+    return u_eq + u_sw, new_integral, SmcDiagnostics(s, surface, u_eq, u_sw, k, new_integral)
+
+
+def position_smc(e: float, e_dot: float, f: float, b: float, g: PositionSmc, integral: float, dt: float,
+                 limit: int = 0) -> tuple[float, float, SmcDiagnostics]:
+    """Seed 002 distance SMC; e, e_dot along one axis; returns (u, new integral, diagnostics)."""
+    e_dot = max(-g.max_speed_m_s, min(g.max_speed_m_s, e_dot)) if abs(e) > 2 * g.s11 * g.max_speed_m_s else e_dot
+    sigma = g.s11 * e + g.s12 * e_dot + integral
+    u_eq = -(g.s11 * e_dot + e + g.s12 * f) / (g.s12 * b)
+    k = g.k if g.k is not None else abs(g.eta / (g.s12 * b))
+    u_sw = -k * boundary(sigma, g.alpha, "sigmoid")
+    new_integral = _integrate(integral, e, dt, limit, b, g.integral_limit_m_s)
+    return u_eq + u_sw, new_integral, SmcDiagnostics(e, sigma, u_eq, u_sw, k, new_integral)
+
+
+def heading_smc_seed002(theta: float, theta_r: float, theta_dot: float, s21: float, k2: float, alpha2: float):
+    """Seed 002 eq. (17): the bow-thruster input (normalised), with sigma2 for the log."""
+    sigma2 = s21 * wrap_pi(theta - theta_r) + theta_dot
+    return -k2 * sigma2 / (abs(sigma2) + alpha2), sigma2
+
+
+def heading_to_yaw_rate(heading: float, heading_d: float, gain_per_s: float, max_rate: float) -> float:
+    """Outer heading loop: a saturated proportional yaw-rate set-point for the inner rate SMC."""
+    r = gain_per_s * wrap_pi(heading_d - heading)
+    return max(-max_rate, min(max_rate, r))

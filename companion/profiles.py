@@ -1,0 +1,136 @@
+"""Control profiles: which SMC loops run for a vehicle and what they command.  Pure.
+
+surge-heading  boat on ArduPilot Rover: surge-rate SMC + heading loop over a yaw-rate SMC
+surge-roll     AUV on ArduSub: surge-rate SMC + roll-rate SMC (seed 000)
+station-keeping  hold a point and a heading: position SMCs along and across the hull (seed 002)
+waypoints      line-of-sight guidance feeding surge-heading
+
+Physical models command generalised forces (N, N m) for the force allocator; identified
+first-order models command normalised input gains for the step-test patterns.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from companion.config.controller import Controller
+from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_smc, rate_smc
+from companion.estimation import NavEstimate
+from companion.frames import ned_to_body
+from companion.guidance import Setpoint
+from companion.vehicle_model import FirstOrderModel, PhysicalModel
+
+LOOPS = ("surge", "yaw_rate", "roll_rate", "along", "lateral")
+
+
+@dataclass(frozen=True)
+class Command:
+    kind: str                                   # "force", "gain" or "neutral"
+    tau: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    dofs: tuple[str, ...] = ()
+    gains: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ControlInternal:
+    integrals: dict[str, float] = field(default_factory=lambda: {k: 0.0 for k in LOOPS})
+    limits: dict[str, int] = field(default_factory=dict)   # from the allocator, previous tick
+    yaw_sign: float = 1.0
+
+
+def _limit(internal: ControlInternal, key: str) -> int:
+    return internal.limits.get(key, 0)
+
+
+def _diag(out: dict, name: str, d: SmcDiagnostics, setpoint: float | None = None) -> None:
+    out[f"{name}_s"] = d.s
+    out[f"{name}_sigma"] = d.surface
+    out[f"{name}_eq"] = d.equivalent
+    out[f"{name}_sw"] = d.switching
+    if setpoint is not None:
+        out[f"{name}_sp"] = setpoint
+
+
+def control(profile: str, model, cfg: Controller, nav: NavEstimate, sp: Setpoint, internal: ControlInternal,
+            dt: float) -> tuple[Command, ControlInternal, dict[str, float]]:
+    if sp.neutral:
+        return Command("neutral"), internal, {}
+    if isinstance(model, FirstOrderModel):
+        return _identified(profile, model, cfg, nav, sp, internal, dt)
+    return _physical(profile, model, cfg, nav, sp, internal, dt)
+
+
+def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint) -> float:
+    from math import radians
+    return heading_to_yaw_rate(nav.heading_rad, sp.heading_rad, cfg.heading.gain_per_s,
+                               radians(cfg.heading.max_yaw_rate_deg_s))
+
+
+def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
+    u, v, r = nav.surge_m_s, nav.sway_m_s, nav.yaw_rate_rad_s
+    ints = dict(internal.integrals)
+    diag: dict[str, float] = {}
+    x_cmd = y_cmd = n_cmd = k_cmd = 0.0
+    dofs: list[str] = []
+    if profile == "station-keeping" and sp.hold_north_m is not None:
+        en, ee = nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m
+        e_x, e_y = ned_to_body(en, ee, nav.heading_rad)
+        f_x = m.surge_terms(u, v, r) / m.m11
+        x_cmd, ints["along"], d = position_smc(e_x, u, f_x, 1.0 / m.m11, cfg.station.along, ints["along"], dt,
+                                               _limit(internal, "X"))
+        _diag(diag, "along", d)
+        f_y = m.t2 * m.sway_terms(u, v, r) + m.t3 * m.yaw_terms(u, v, r)
+        y_cmd, ints["lateral"], d = position_smc(e_y, v, f_y, m.t2, cfg.station.lateral, ints["lateral"], dt,
+                                                 _limit(internal, "Y"))
+        _diag(diag, "lateral", d)
+        dofs += ["X", "Y"]
+    elif sp.surge_m_s is not None:
+        f = m.surge_terms(u, v, r) / m.m11
+        x_cmd, ints["surge"], d = rate_smc(u, sp.surge_m_s, f, 1.0 / m.m11, cfg.surge, ints["surge"], dt,
+                                           limit=_limit(internal, "X"))
+        _diag(diag, "surge", d, sp.surge_m_s)
+        dofs.append("X")
+    if sp.heading_rad is not None and "yaw" in m.vehicle.dofs:
+        r_d = _yaw_rate_setpoint(cfg, nav, sp)
+        f = m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r)
+        n_cmd, ints["yaw_rate"], d = rate_smc(r, r_d, f, m.t5, cfg.yaw_rate, ints["yaw_rate"], dt,
+                                              limit=_limit(internal, "N"))
+        _diag(diag, "yaw_rate", d, r_d)
+        diag["heading_sp"] = sp.heading_rad
+        dofs.append("N")
+    if profile == "surge-roll" and sp.roll_rate_rad_s is not None:
+        f = m.roll_terms(nav.roll_rad, nav.roll_rate_rad_s) / m.m44
+        k_cmd, ints["roll_rate"], d = rate_smc(nav.roll_rate_rad_s, sp.roll_rate_rad_s, f, 1.0 / m.m44, cfg.roll_rate,
+                                               ints["roll_rate"], dt, limit=_limit(internal, "K"))
+        _diag(diag, "roll_rate", d, sp.roll_rate_rad_s)
+        dofs.append("K")
+    cmd = Command("force", (x_cmd, y_cmd, n_cmd, k_cmd), tuple(dofs))
+    return cmd, replace(internal, integrals=ints), diag
+
+
+def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
+    ints = dict(internal.integrals)
+    diag: dict[str, float] = {}
+    gains: dict[str, float] = {}
+    u, r = nav.surge_m_s, nav.yaw_rate_rad_s
+    if profile == "station-keeping" and sp.hold_north_m is not None:
+        e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
+        e_gain, tau = m.gain_and_tau("surge", -e_x)
+        gains["surge"], ints["along"], d = position_smc(e_x, u, -u / tau, e_gain / tau, cfg.station.along,
+                                                        ints["along"], dt, _limit(internal, "surge"))
+        _diag(diag, "along", d)
+    elif sp.surge_m_s is not None:
+        e_gain, tau = m.gain_and_tau("surge", sp.surge_m_s)
+        gains["surge"], ints["surge"], d = rate_smc(u, sp.surge_m_s, -u / tau, e_gain / tau, cfg.surge,
+                                                    ints["surge"], dt, limit=_limit(internal, "surge"))
+        _diag(diag, "surge", d, sp.surge_m_s)
+    yaw_sign = internal.yaw_sign
+    if sp.heading_rad is not None and m.vehicle.yaw is not None:
+        r_d = _yaw_rate_setpoint(cfg, nav, sp)
+        if abs(r_d) > 1e-3:
+            yaw_sign = 1.0 if r_d > 0 else -1.0
+        e_gain, tau = m.gain_and_tau("yaw", yaw_sign)
+        gains["yaw"], ints["yaw_rate"], d = rate_smc(r, r_d, -r / tau, e_gain / tau, cfg.yaw_rate,
+                                                     ints["yaw_rate"], dt, limit=_limit(internal, "yaw"))
+        _diag(diag, "yaw_rate", d, r_d)
+        diag["heading_sp"] = sp.heading_rad
+    return Command("gain", gains=gains), replace(internal, integrals=ints, yaw_sign=yaw_sign), diag
