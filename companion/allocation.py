@@ -136,7 +136,11 @@ class ForceAllocator:
         u_cmd = u_all.copy()
         slow = self.slow
         if slow.any():
-            # overdrive the slow ones so their modelled thrust reaches the target in response_time_s
+            # Slow thrusters serve surge only (a slow differential would fight the fast yaw loop):
+            # solve them with the other DOFs de-weighted, then overdrive them so their modelled
+            # thrust reaches the target in response_time_s; the fast ones fill in the rest.
+            w_slow = w * np.array([1.0, 0.0, 0.0, 0.0])  # min-norm: no differential
+            u_all[slow] = self._solve(b[:, slow], w_slow, tau, self.lo[slow], self.hi[slow])
             gain = self.lags[slow] / self.response_time_s
             u_cmd[slow] = np.clip(thrust_state[slow] + (u_all[slow] - thrust_state[slow]) * gain,
                                   self.lo[slow], self.hi[slow])
@@ -145,6 +149,8 @@ class ForceAllocator:
             if fast.any():
                 residual = tau - b[:, slow] @ predicted_slow
                 u_cmd[fast] = self._solve(b[:, fast], w, residual, self.lo[fast], self.hi[fast])
+            if fast.any():  # what the fast ones would give once the slow ones have arrived
+                u_all[fast] = self._solve(b[:, fast], w, tau - b[:, slow] @ u_all[slow], self.lo[fast], self.hi[fast])
         new_state = thrust_state + (u_cmd - thrust_state) * decay
         achieved = b @ new_state
         limits = {}

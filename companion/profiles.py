@@ -35,6 +35,29 @@ class ControlInternal:
     integrals: dict[str, float] = field(default_factory=lambda: {k: 0.0 for k in LOOPS})
     limits: dict[str, int] = field(default_factory=dict)   # from the allocator, previous tick
     yaw_sign: float = 1.0
+    surge_ref: float | None = None                         # reference model state (m/s)
+    filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
+
+
+def _filtered(name: str, value: float, time_constant_s: float, internal: ControlInternal, dt: float,
+              store: dict[str, float]) -> float:
+    if time_constant_s <= 0.0:
+        return value
+    prev = internal.filtered.get(name, value)
+    out = prev + (value - prev) * (dt / (time_constant_s + dt))
+    store[name] = out
+    return out
+
+
+def _surge_reference(cfg: Controller, nav: NavEstimate, sp_surge: float, internal: ControlInternal,
+                     dt: float) -> tuple[float, float]:
+    """First-order reference model: (reference, its derivative for feed-forward)."""
+    tc = cfg.surge.reference_time_constant_s
+    if tc <= 0.0:
+        return sp_surge, 0.0
+    ref = internal.surge_ref if internal.surge_ref is not None else nav.surge_m_s
+    ref_dot = (sp_surge - ref) / tc
+    return ref + ref_dot * dt, ref_dot
 
 
 def _limit(internal: ControlInternal, key: str) -> int:
@@ -69,11 +92,14 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     u, v, r = nav.surge_m_s, nav.sway_m_s, nav.yaw_rate_rad_s
     ints = dict(internal.integrals)
     diag: dict[str, float] = {}
+    filt: dict[str, float] = {}
+    surge_ref = None
     x_cmd = y_cmd = n_cmd = k_cmd = 0.0
     dofs: list[str] = []
     if profile == "station-keeping" and sp.hold_north_m is not None:
         en, ee = nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m
         e_x, e_y = ned_to_body(en, ee, nav.heading_rad)
+        # unfiltered here: a low-pass inside the position loop costs more phase than the waves do
         f_x = m.surge_terms(u, v, r) / m.m11
         x_cmd, ints["along"], d = position_smc(e_x, u, f_x, 1.0 / m.m11, cfg.station.along, ints["along"], dt,
                                                _limit(internal, "X"))
@@ -84,10 +110,13 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         _diag(diag, "lateral", d)
         dofs += ["X", "Y"]
     elif sp.surge_m_s is not None:
-        f = m.surge_terms(u, v, r) / m.m11
-        x_cmd, ints["surge"], d = rate_smc(u, sp.surge_m_s, f, 1.0 / m.m11, cfg.surge, ints["surge"], dt,
+        uf = _filtered("surge", u, cfg.surge.measurement_filter_s, internal, dt, filt)
+        f = m.surge_terms(uf, v, r) / m.m11
+        ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
+        surge_ref = ref
+        x_cmd, ints["surge"], d = rate_smc(uf, ref, f, 1.0 / m.m11, cfg.surge, ints["surge"], dt, x_d_dot=ref_dot,
                                            limit=_limit(internal, "X"))
-        _diag(diag, "surge", d, sp.surge_m_s)
+        _diag(diag, "surge", d, ref)
         dofs.append("X")
     if sp.heading_rad is not None and "yaw" in m.vehicle.dofs:
         r_d = _yaw_rate_setpoint(cfg, nav, sp)
@@ -104,13 +133,15 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         _diag(diag, "roll_rate", d, sp.roll_rate_rad_s)
         dofs.append("K")
     cmd = Command("force", (x_cmd, y_cmd, n_cmd, k_cmd), tuple(dofs))
-    return cmd, replace(internal, integrals=ints), diag
+    return cmd, replace(internal, integrals=ints, surge_ref=surge_ref, filtered=filt), diag
 
 
 def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
     ints = dict(internal.integrals)
     diag: dict[str, float] = {}
     gains: dict[str, float] = {}
+    filt: dict[str, float] = {}
+    surge_ref = None
     u, r = nav.surge_m_s, nav.yaw_rate_rad_s
     if profile == "station-keeping" and sp.hold_north_m is not None:
         e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
@@ -120,9 +151,12 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         _diag(diag, "along", d)
     elif sp.surge_m_s is not None:
         e_gain, tau = m.gain_and_tau("surge", sp.surge_m_s)
-        gains["surge"], ints["surge"], d = rate_smc(u, sp.surge_m_s, -u / tau, e_gain / tau, cfg.surge,
-                                                    ints["surge"], dt, limit=_limit(internal, "surge"))
-        _diag(diag, "surge", d, sp.surge_m_s)
+        ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
+        surge_ref = ref
+        u = _filtered("surge", u, cfg.surge.measurement_filter_s, internal, dt, filt)
+        gains["surge"], ints["surge"], d = rate_smc(u, ref, -u / tau, e_gain / tau, cfg.surge,
+                                                    ints["surge"], dt, x_d_dot=ref_dot, limit=_limit(internal, "surge"))
+        _diag(diag, "surge", d, ref)
     yaw_sign = internal.yaw_sign
     if sp.heading_rad is not None and m.vehicle.yaw is not None:
         r_d = _yaw_rate_setpoint(cfg, nav, sp)
@@ -133,4 +167,5 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
                                                      ints["yaw_rate"], dt, limit=_limit(internal, "yaw"))
         _diag(diag, "yaw_rate", d, r_d)
         diag["heading_sp"] = sp.heading_rad
-    return Command("gain", gains=gains), replace(internal, integrals=ints, yaw_sign=yaw_sign), diag
+    return Command("gain", gains=gains), replace(internal, integrals=ints, yaw_sign=yaw_sign, surge_ref=surge_ref,
+                                                       filtered=filt), diag

@@ -6,20 +6,16 @@ its PWM goes straight to the plant's actuators.  For controller evaluation and t
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from companion.allocation import ForceAllocator, PatternAllocator
 from companion.config.controller import Controller
-from companion.config.identified import IdentifiedVehicle
 from companion.config.mission import Mission
 from companion.config.vehicle import Vehicle
 from companion.estimation import NavEstimate
 from companion.frames import (EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned)
-from companion.guidance import MissionProgress, mission_setpoint
-from companion.profiles import ControlInternal, control
-from companion.vehicle_model import FirstOrderModel, PhysicalModel
+from companion.pipeline import Pipeline
 from sitl.environment import EnvironmentConfig
 from sitl.vessel import Vessel
 
@@ -38,42 +34,6 @@ class Trace:
     pwm: np.ndarray            # (n, n_actuators)
     setpoints: list
     diagnostics: list
-
-
-class Pipeline:
-    """The companion's estimation-free chain: guidance -> control -> allocation."""
-
-    def __init__(self, model_vehicle: Vehicle | IdentifiedVehicle, controller: Controller, mission: Mission):
-        self.cfg, self.mission = controller, mission
-        if isinstance(model_vehicle, IdentifiedVehicle):
-            self.model = FirstOrderModel(model_vehicle)
-            self.allocator = PatternAllocator(model_vehicle)
-        else:
-            self.model = PhysicalModel.from_vehicle(model_vehicle)
-            self.allocator = ForceAllocator(model_vehicle, controller.station.actuator_time_constant_s,
-                                            controller.station.lateral_weight)
-        self.reset()
-
-    def reset(self) -> None:
-        self.progress = MissionProgress()
-        self.internal = ControlInternal()
-        self.thrust_state = self.allocator.initial_state() if isinstance(self.allocator, ForceAllocator) else None
-
-    def tick(self, nav: NavEstimate, now_s: float, dt: float):
-        sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, self.cfg.guidance.lookahead_m,
-                                             self.cfg.guidance.acceptance_radius_m)
-        cmd, self.internal, diag = control(self.cfg.profile, self.model, self.cfg, nav, sp, self.internal, dt)
-        if cmd.kind == "neutral":
-            if self.thrust_state is not None:
-                _, self.thrust_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"), nav.surge_m_s,
-                                                               self.thrust_state, dt)
-            return sp, self.allocator.neutral(), diag
-        if cmd.kind == "force":
-            res, self.thrust_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.thrust_state, dt)
-        else:
-            res = self.allocator.allocate(cmd.gains)
-        self.internal = replace(self.internal, limits=res.limits)
-        return sp, res.pwm_us, diag
 
 
 def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, mission: Mission,

@@ -24,6 +24,12 @@ class SmcGains:
     boundary: str = choice(BOUNDARY, default="sat")
     integral_per_s: float = number(0.0, 100.0, default=0.0,
                                    doc="integral of S added to the surface (1/s); 0 = none; frozen when saturated")
+    measurement_filter_s: float = number(0.0, 60.0, default=0.0,
+                                         doc="first-order low-pass on the measured rate (0 = none): keeps the "
+                                             "loop from fighting first-order wave motion")
+    reference_time_constant_s: float = number(0.0, 600.0, default=0.0,
+                                              doc="first-order reference model for set-point steps (0 = raw step); "
+                                                  "match it to slow actuators")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -71,6 +71,9 @@ class Autopilot:
         self._next_heartbeat_s = 0.0
         self._step_count = 0
         self.outputs = self._mix()
+        from sitl.actuators import thrust_table
+        self._max_thrust = [max(abs(t) for t in thrust_table(a, vehicle.battery.voltage_v)[1]) if a.kind == "thruster"
+                            else 0.0 for a in vehicle.actuators]
 
     # ----- time and state -------------------------------------------------------------------
     @property
@@ -221,10 +224,10 @@ class Autopilot:
         return max(0.0, self.params["SIM_BATT_VOLTAGE"] - 0.02 * self.current_a)
 
     def _battery(self) -> None:
-        # electrical power ~ |thrust|^1.5 scaled to ~300 W for a T200 at full thrust (36 N)
-        thrust = sum(abs(x) for x, a in zip(self.vessel.actuator_outputs, self.vehicle.actuators) if a.kind == "thruster")
+        # electrical power ~ (thrust / max)^1.5, 300 W per thruster at full thrust (a T200 at 16 V)
         volts = max(1.0, self.params["SIM_BATT_VOLTAGE"])
-        self.current_a = 0.5 + 300.0 * (thrust / 36.0) ** 1.5 / volts
+        power = sum(300.0 * (abs(x) / m) ** 1.5 for x, m in zip(self.vessel.actuator_outputs, self._max_thrust) if m > 0)
+        self.current_a = 0.5 + power / volts
         self.consumed_mah += self.current_a * self.vessel.dt_s / 3.6
 
     def _sample_gps(self) -> None:
@@ -492,9 +495,12 @@ class Autopilot:
             if beat:
                 link.send(self._heartbeat(link))
             for name in link.streams.due(now):
-                m = self._build(link, MSG_IDS[name])
-                if m is not None:
-                    link.send(m)
+                try:
+                    m = self._build(link, MSG_IDS[name])
+                    if m is not None:
+                        link.send(m)
+                except (struct.error, ValueError, OverflowError) as exc:  # never let telemetry stop the autopilot
+                    log.error("cannot send %s: %s", name, exc)
 
     def _heartbeat(self, link):
         if self.failsafe:
@@ -566,12 +572,13 @@ class Autopilot:
                 health &= ~mavlink.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
             if self.prearm_failures():
                 health &= ~mavlink.MAV_SYS_STATUS_PREARM_CHECK
-            return mav.sys_status_encode(SENSORS, SENSORS, health, 150, int(self.battery_voltage() * 1000),
-                                         int(self.current_a * 100), self._remaining_pct(), 0, 0, 0, 0, 0, 0)
+            return mav.sys_status_encode(SENSORS, SENSORS, health, 150, min(65535, int(self.battery_voltage() * 1000)),
+                                         min(32767, int(self.current_a * 100)), self._remaining_pct(), 0, 0, 0, 0, 0, 0)
         if msg_id == mavlink.MAVLINK_MSG_ID_BATTERY_STATUS:
-            cells = [int(self.battery_voltage() * 1000)] + [65535] * 9
+            cells = [min(65534, int(self.battery_voltage() * 1000))] + [65535] * 9
             return mav.battery_status_encode(0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LION,
-                                             32767, cells, int(self.current_a * 100), int(self.consumed_mah), -1,
+                                             32767, cells, min(32767, int(self.current_a * 100)),
+                                             min(2**31 - 1, int(self.consumed_mah)), -1,
                                              self._remaining_pct())
         if msg_id == mavlink.MAVLINK_MSG_ID_SYSTEM_TIME:
             return mav.system_time_encode(0, t_ms)  # no real-time clock in the simulation

@@ -1,0 +1,132 @@
+"""The ``companion`` command."""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from companion.config import ConfigError
+
+
+def load_vehicle_any(path: str):
+    """A physical vehicle file, or an identified first-order one (``model: first_order``)."""
+    from companion.config.identified import parse_identified
+    from companion.config.schema import load_yaml_file
+    from companion.config.vehicle import parse_vehicle, vehicle_path
+    p = vehicle_path(path)
+    data = load_yaml_file(p)
+    if data.get("model") == "first_order":
+        return parse_identified(data, p)
+    return parse_vehicle(data, p)
+
+
+def _cmd_run(args) -> int:
+    from companion.config.controller import load_controller
+    from companion.config.mission import load_mission
+    from companion.runtime.app import Companion, StartupError, install_signal_handlers
+    from companion.runtime.clock import VehicleClock, WallClock
+    from companion.runtime.link import AutopilotLink
+    from companion.safety import SafetyParams
+    logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
+    try:
+        vehicle = load_vehicle_any(args.vehicle)
+        controller = load_controller(args.controller)
+        mission = load_mission(args.mission) if args.mission else load_mission(f"default_{controller.profile}")
+    except ConfigError as exc:
+        print(f"companion: {exc}", file=sys.stderr)
+        return 2
+    clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
+    log_dir = Path(args.log) if args.log else None
+    if log_dir:
+        log_dir.mkdir(parents=True, exist_ok=True)
+    key = Path(args.signing_key).read_bytes().strip() if args.signing_key else None
+    link = AutopilotLink(args.connect, clock, sysid=args.sysid, compid=args.compid,
+                         tlog=log_dir / "companion.tlog" if log_dir else None, signing_key=key)
+    sp = SafetyParams(heartbeat_timeout_s=controller.safety.heartbeat_timeout_s,
+                      attitude_max_age_s=controller.safety.attitude_max_age_s,
+                      position_max_age_s=controller.safety.position_max_age_s, resume=args.resume)
+    try:
+        app = Companion(link, clock, vehicle, controller, mission, output=args.output, rate_hz=args.rate,
+                        log_dir=log_dir, arm=args.arm, safety_params=sp, status_line=sys.stderr.isatty())
+        install_signal_handlers(app)
+        app.connect()
+    except StartupError as exc:
+        print(f"companion: refusing to start: {exc}", file=sys.stderr)
+        link.close()
+        return 3
+    stats = app.run(args.duration)
+    if args.disarm_at_end:
+        app.disarm()
+    link.close()
+    print(json.dumps({"stop": app.stop_reason, **stats}))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from companion.demo import run_demo
+    return run_demo(args)
+
+
+def _cmd_plot(args) -> int:
+    from companion.plot import plot_log
+    for p in plot_log(Path(args.log), Path(args.out) if args.out else None):
+        print(p)
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from companion.bench import bench
+    records = bench(seconds=args.seconds)
+    print(json.dumps(records, indent=1) if args.json else "\n".join(str(r) for r in records))
+    return 0
+
+
+def add_run_arguments(p) -> None:
+    p.add_argument("--connect", required=True, help="/dev/ttyACM0,115200 | serial:/dev/ttyAMA0:921600 | "
+                                                   "udpin:0.0.0.0:14550 | udpout:HOST:PORT | tcp:HOST:PORT")
+    p.add_argument("--vehicle", required=True, help="vehicle file (physical, or identified first-order)")
+    p.add_argument("--controller", required=True, help="controller file or name in params/controllers")
+    p.add_argument("--mission", help="mission file or name in params/missions")
+    p.add_argument("--rate", type=float, help="control rate, 10-200 Hz (default: the controller file's)")
+    p.add_argument("--output", default="rc-override", choices=("rc-override", "rc-passthrough", "servo", "manual-control"))
+    p.add_argument("--log", help="directory for companion.csv and companion.tlog")
+    p.add_argument("--sysid", type=int, default=255, help="source system id (ArduPilot accepts overrides from SYSID_MYGCS)")
+    p.add_argument("--compid", type=int, default=191)
+    p.add_argument("--clock", choices=("wall", "vehicle"), default="wall",
+                   help="vehicle: run on the autopilot's time (a SITL at --speedup N)")
+    p.add_argument("--speedup", type=float, default=1.0, help="with --clock vehicle: how much faster the SITL runs")
+    p.add_argument("--arm", action="store_true", help="set MANUAL and arm before starting")
+    p.add_argument("--disarm-at-end", action="store_true")
+    p.add_argument("--duration", type=float, help="stop after this many (clock) seconds")
+    p.add_argument("--resume", choices=("auto", "hold"), default="auto", help="after a fault clears")
+    p.add_argument("--signing-key", help="file holding the MAVLink 2 signing secret")
+    p.add_argument("--log-level", default="warning")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="companion", description="Sliding-mode companion autopilot for small boats")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("run", help="drive the vehicle")
+    add_run_arguments(p)
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("demo", help="the main job: bundled SITL + companion + mission + report")
+    p.add_argument("--vehicle", default="mu_asv")
+    p.add_argument("--out", default="out/demo", help="where the log, report and PNG go")
+    p.add_argument("--speedup", type=float, default=10.0)
+    p.set_defaults(func=_cmd_demo)
+    p = sub.add_parser("plot", help="response and track PNGs from a companion.csv")
+    p.add_argument("log")
+    p.add_argument("--out")
+    p.set_defaults(func=_cmd_plot)
+    p = sub.add_parser("bench", help="tick cost and period jitter over the real MAVLink path")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.set_defaults(func=_cmd_bench)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

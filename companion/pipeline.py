@@ -1,0 +1,60 @@
+"""The companion's chain for one control tick: guidance -> control -> allocation.  Pure apart
+from the state it carries between ticks (mission progress, controller integrals, the
+allocator's thrust model); the runtime and the simulator's closed loop both drive it."""
+from __future__ import annotations
+
+from dataclasses import replace
+
+from companion.allocation import ForceAllocator, PatternAllocator
+from companion.config.controller import Controller
+from companion.config.identified import IdentifiedVehicle
+from companion.config.mission import Mission
+from companion.config.vehicle import Vehicle
+from companion.estimation import NavEstimate
+from companion.guidance import MissionProgress, mission_setpoint
+from companion.profiles import ControlInternal, control
+from companion.vehicle_model import FirstOrderModel, PhysicalModel
+
+
+class Pipeline:
+    """The companion's estimation-free chain: guidance -> control -> allocation."""
+
+    def __init__(self, model_vehicle: Vehicle | IdentifiedVehicle, controller: Controller, mission: Mission):
+        self.cfg, self.mission = controller, mission
+        if isinstance(model_vehicle, IdentifiedVehicle):
+            self.model = FirstOrderModel(model_vehicle)
+            self.allocator = PatternAllocator(model_vehicle)
+        else:
+            self.model = PhysicalModel.from_vehicle(model_vehicle)
+            self.allocator = ForceAllocator(model_vehicle, controller.station.actuator_time_constant_s,
+                                            controller.station.lateral_weight)
+        self.reset()
+
+    def neutral(self) -> tuple[float, ...]:
+        return self.allocator.neutral()
+
+    def reset_controllers(self) -> None:
+        """Start the loops afresh (integrals, limits) but keep the mission's progress."""
+        self.internal = ControlInternal()
+
+    def reset(self) -> None:
+        self.progress = MissionProgress()
+        self.internal = ControlInternal()
+        self.thrust_state = self.allocator.initial_state() if isinstance(self.allocator, ForceAllocator) else None
+
+    def tick(self, nav: NavEstimate, now_s: float, dt: float):
+        """One tick: returns (set-point, PWM per actuator, diagnostics for the log)."""
+        sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, self.cfg.guidance.lookahead_m,
+                                             self.cfg.guidance.acceptance_radius_m)
+        cmd, self.internal, diag = control(self.cfg.profile, self.model, self.cfg, nav, sp, self.internal, dt)
+        if cmd.kind == "neutral":
+            if self.thrust_state is not None:
+                _, self.thrust_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"), nav.surge_m_s,
+                                                               self.thrust_state, dt)
+            return sp, self.allocator.neutral(), diag
+        if cmd.kind == "force":
+            res, self.thrust_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.thrust_state, dt)
+        else:
+            res = self.allocator.allocate(cmd.gains)
+        self.internal = replace(self.internal, limits=res.limits)
+        return sp, res.pwm_us, diag

@@ -1,0 +1,1 @@
+"""The thin shell around the pure pieces: MAVLink link, clocks, output backends, logs, loop."""

@@ -1,0 +1,407 @@
+"""``companion run``: connect, check, then tick at a fixed rate until the mission ends.
+
+Each tick: drain the link -> estimation -> safety -> guidance/control/allocation (the
+``Pipeline``) -> output backend -> logs.  On a fault the safety machine holds neutral and
+then releases the overrides; on exit (mission end, SIGINT/SIGTERM, an exception) the same,
+then the channels are released with the right values.
+"""
+from __future__ import annotations
+
+import csv
+import logging
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pymavlink import mavutil
+
+from companion import safety
+from companion.config.controller import Controller
+from companion.config.identified import IdentifiedVehicle
+from companion.config.mission import Mission
+from companion.estimation import AttitudeObservation, EstimatorParams, GpsObservation, NavEstimate, update
+from companion.pipeline import Pipeline
+from companion.profiles import LOOPS
+from companion.runtime.link import AutopilotLink
+from companion.runtime.output import BACKENDS, AutopilotParams, OutputConfigError
+
+log = logging.getLogger("companion")
+
+ROVER_MANUAL, SUB_MANUAL = 0, 19
+STREAMS_HZ = {"GPS_RAW_INT": 5.0, "GLOBAL_POSITION_INT": 10.0, "SYS_STATUS": 1.0, "RC_CHANNELS": 10.0,
+              "SERVO_OUTPUT_RAW": 10.0, "SYSTEM_TIME": 2.0, "HOME_POSITION": 0.2}
+MSG_IDS = {"ATTITUDE": 30, "GPS_RAW_INT": 24, "GLOBAL_POSITION_INT": 33, "SYS_STATUS": 1, "RC_CHANNELS": 65,
+           "SERVO_OUTPUT_RAW": 36, "SYSTEM_TIME": 2, "HOME_POSITION": 242}
+
+
+class StartupError(RuntimeError):
+    """The companion refuses to start; the message says why and what to change."""
+
+
+@dataclass
+class LoopStats:
+    period_s: float
+    ticks: int = 0
+    overruns: int = 0
+    tick_us: list = field(default_factory=list)
+    jitter_us: list = field(default_factory=list)
+    _last_start: float | None = None
+
+    def record(self, start_wall: float, work_s: float) -> None:
+        self.ticks += 1
+        if len(self.tick_us) < 200_000:
+            self.tick_us.append(work_s * 1e6)
+        if self._last_start is not None:
+            self.jitter_us.append(abs((start_wall - self._last_start) - self.period_s) * 1e6)
+        self._last_start = start_wall
+
+    def summary(self) -> dict:
+        def pct(a, q):
+            return float(np.percentile(a, q)) if a else float("nan")
+        return {"ticks": self.ticks, "overruns": self.overruns,
+                "tick_us": {"median": pct(self.tick_us, 50), "p99": pct(self.tick_us, 99)},
+                "period_jitter_us": {"median": pct(self.jitter_us, 50), "p99": pct(self.jitter_us, 99)}}
+
+
+class Companion:
+    def __init__(self, link: AutopilotLink, clock, vehicle, controller: Controller, mission: Mission,
+                 output: str = "rc-override", rate_hz: float | None = None, log_dir: Path | None = None,
+                 arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False):
+        self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
+        self.output_name = output
+        self.rate_hz = rate_hz or controller.rate_hz
+        if not 10.0 <= self.rate_hz <= 200.0:
+            raise StartupError(f"--rate {self.rate_hz:g} Hz: allowed 10 .. 200 Hz")
+        self.period_s = 1.0 / self.rate_hz
+        self.arm = arm
+        sl = controller.safety
+        self.safety_params = safety_params or safety.SafetyParams(
+            heartbeat_timeout_s=sl.heartbeat_timeout_s, attitude_max_age_s=sl.attitude_max_age_s,
+            position_max_age_s=sl.position_max_age_s)
+        self.pipeline = Pipeline(vehicle, controller, mission)
+        self.frame = vehicle.frame
+        self.nav = NavEstimate()
+        self.params: dict[str, float] = {}
+        self.backend = None
+        self.safety_state = safety.SafetyState()
+        self.stats = LoopStats(self.period_s / max(1e-9, getattr(clock, 'speedup', 1.0)))  # wall period
+        self.running = True
+        self.stop_reason = ""
+        self.status_line = status_line
+        self.log_dir = log_dir
+        self._csv = None
+        self._gps: list[GpsObservation] = []
+        self._att: list[AttitudeObservation] = []
+        self._home: tuple[float, float] | None = None
+        self.armed = False
+        self.custom_mode = -1
+        self.statustexts: list[str] = []
+        self._last_status = 0.0
+
+    # ----- connection -----------------------------------------------------------------------
+    def _pump(self) -> list:
+        msgs = self.link.poll()
+        for m in msgs:
+            self._observe(m)
+        return msgs
+
+    def _observe(self, m) -> None:
+        t = m.get_type()
+        now = self.clock.now()
+        if t in ("ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT") and m.get_srcComponent() == 1:
+            self.clock.observe(m.time_boot_ms)
+            now = self.clock.now()
+        if t == "ATTITUDE":
+            self._att.append(AttitudeObservation(now, m.roll, m.yaw, m.rollspeed, m.yawspeed))
+        elif t == "GPS_RAW_INT":
+            self._gps.append(GpsObservation(now, m.lat * 1e-7, m.lon * 1e-7, m.vel / 100.0, m.cog / 100.0,
+                                            m.fix_type, max(0.1, m.eph / 100.0) if m.eph != 65535 else 1.0))
+        elif t == "HOME_POSITION" and self._home is None:
+            self._home = (m.latitude * 1e-7, m.longitude * 1e-7)
+        elif t == "HEARTBEAT" and m.get_srcComponent() == 1 and m.get_srcSystem() == self.link.target_system:
+            self.armed = bool(m.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.custom_mode = m.custom_mode
+        elif t == "PARAM_VALUE":
+            self.params[m.param_id] = float(m.param_value)
+        elif t == "STATUSTEXT":
+            self.statustexts.append(m.text)
+
+    def _wait(self, predicate, timeout_s: float, what: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            self.link.heartbeat_if_due()
+            self._pump()
+            if predicate():
+                return
+            time.sleep(0.005)
+        raise StartupError(f"timed out after {timeout_s:g} s waiting for {what}")
+
+    def _read_params(self, names: list[str], timeout_s: float = 10.0) -> None:
+        mav, tgt = self.link.mav, self.link.target_system
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            missing = [n for n in names if n not in self.params]
+            if not missing:
+                return
+            for n in missing[:20]:
+                self.link.send(mav.param_request_read_encode(tgt, 1, n.encode(), -1))
+            t_batch = time.monotonic() + 0.3
+            while time.monotonic() < t_batch:
+                self._pump()
+                time.sleep(0.005)
+        missing = [n for n in names if n not in self.params]
+        raise StartupError(f"the autopilot did not answer for parameters {', '.join(missing[:8])}")
+
+    def _request_streams(self) -> None:
+        mav, tgt = self.link.mav, self.link.target_system
+        wanted = dict(STREAMS_HZ, ATTITUDE=self.rate_hz)
+        for name, hz in wanted.items():
+            self.link.send(mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                                   MSG_IDS[name], 1e6 / hz, 0, 0, 0, 0, 0))
+        accepted = answered = 0
+        deadline = time.monotonic() + 2.0
+        while time.monotonic() < deadline and answered < len(wanted):
+            for m in self._pump():
+                if m.get_type() == "COMMAND_ACK" and m.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+                    answered += 1
+                    accepted += m.result == mavutil.mavlink.MAV_RESULT_ACCEPTED
+            time.sleep(0.005)
+        if not accepted:  # an older autopilot: fall back to the stream groups
+            log.warning("SET_MESSAGE_INTERVAL not accepted; falling back to REQUEST_DATA_STREAM")
+            for stream, hz in ((mavutil.mavlink.MAV_DATA_STREAM_EXTRA1, self.rate_hz),
+                               (mavutil.mavlink.MAV_DATA_STREAM_EXTENDED_STATUS, 5),
+                               (mavutil.mavlink.MAV_DATA_STREAM_POSITION, 10),
+                               (mavutil.mavlink.MAV_DATA_STREAM_RC_CHANNELS, 10)):
+                self.link.send(mav.request_data_stream_encode(tgt, 1, stream, int(hz), 1))
+
+    def manual_mode(self) -> int:
+        return SUB_MANUAL if self.frame == "sub" else ROVER_MANUAL
+
+    def connect(self) -> None:
+        if self.link.conn is None and not self.link.open():
+            raise StartupError(f"cannot open {self.link.url}")
+        self._wait(lambda: self.link.last_heartbeat is not None, 15.0, "an autopilot heartbeat")
+        n = len(self.vehicle.actuators)
+        names = ["SYSID_MYGCS", "RC_OVERRIDE_TIME", "RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE"]
+        names += [f"SERVO{i}_{k}" for i in range(1, n + 1) for k in ("FUNCTION", "MIN", "MAX", "TRIM", "REVERSED")]
+        names += [f"RC{c}_{k}" for c in range(1, 9) for k in ("MIN", "MAX", "TRIM", "DZ")]
+        self._read_params(names)
+        problems = self.preflight_problems()
+        if problems:
+            raise StartupError("; ".join(problems))
+        try:
+            self.backend = BACKENDS[self.output_name](n, AutopilotParams(dict(self.params)), self.frame)
+        except OutputConfigError as exc:
+            raise StartupError(str(exc)) from exc
+        self._request_streams()
+        self._wait(lambda: bool(self._att) and (bool(self._gps) or not self.needs_position()), 10.0,
+                   "attitude and GPS telemetry")
+        if self.arm:
+            self._arm()
+
+    def preflight_problems(self) -> list[str]:
+        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1)."""
+        problems = []
+        if self.output_name in ("rc-override", "rc-passthrough", "manual-control"):
+            mygcs = int(self.params.get("SYSID_MYGCS", -1))
+            if mygcs != self.link.sysid:
+                problems.append(f"autopilot SYSID_MYGCS is {mygcs} but the companion sends as sysid {self.link.sysid}: "
+                                f"its overrides would be dropped; set SYSID_MYGCS={self.link.sysid} or run with "
+                                f"--sysid {mygcs}")
+            ot = self.params.get("RC_OVERRIDE_TIME", 3.0)
+            if ot == 0:
+                problems.append("autopilot RC_OVERRIDE_TIME is 0: overrides are disabled")
+            elif 0 < ot < 3 * self.period_s:
+                problems.append(f"RC_OVERRIDE_TIME {ot:g} s is shorter than three control periods")
+            if int(self.params.get("RC_OPTIONS", 0)) & 2:
+                problems.append("autopilot RC_OPTIONS bit 1 is set: it ignores MAVLink overrides")
+        return problems
+
+    def _arm(self) -> None:
+        mav, tgt = self.link.mav, self.link.target_system
+        mode = self.manual_mode()
+        self._wait_command(lambda: mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                                           mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode,
+                                                           0, 0, 0, 0, 0),
+                           lambda: self.custom_mode == mode, "MANUAL mode")
+        self._wait_command(lambda: mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                                           1, 0, 0, 0, 0, 0, 0),
+                           lambda: self.armed, "arming")
+
+    def _wait_command(self, build, done, what: str, tries: int = 10) -> None:
+        for _ in range(tries):
+            self.link.send(build())
+            try:
+                self._wait(done, 1.0, what)
+                return
+            except StartupError:
+                continue
+        texts = "; ".join(self.statustexts[-3:])
+        raise StartupError(f"the autopilot refused {what}" + (f" ({texts})" if texts else ""))
+
+    def disarm(self) -> None:
+        mav, tgt = self.link.mav, self.link.target_system
+        self.link.send(mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                               0, 0, 0, 0, 0, 0, 0))
+
+    # ----- the loop -------------------------------------------------------------------------
+    def needs_position(self) -> bool:
+        return self.cfg.profile in ("station-keeping", "waypoints")
+
+    def _announce(self, text: str) -> None:
+        log.warning("safety: %s", text)
+        self.link.statustext(f"companion: {text}"[:50])
+
+    def _open_log(self) -> None:
+        if self.log_dir is None:
+            return
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        f = open(self.log_dir / "companion.csv", "w", newline="")
+        diag_cols = [f"{l}_{k}" for l in LOOPS for k in ("s", "sigma", "eq", "sw", "sp")] + ["heading_sp"]
+        self._csv_cols = (["t_s", "step", "safety", "armed", "mode", "north_m", "east_m", "heading_rad", "roll_rad",
+                           "surge_m_s", "sway_m_s", "yaw_rate_rad_s", "roll_rate_rad_s", "sp_surge_m_s",
+                           "sp_heading_rad", "sp_roll_rate_rad_s", "sp_hold_north_m", "sp_hold_east_m",
+                           "attitude_age_s", "position_age_s", "heartbeat_age_s"]
+                          + diag_cols + [f"pwm_{a.name}" for a in self.vehicle.actuators] + ["tick_us"])
+        self._csv_file = f
+        self._csv = csv.writer(f)
+        self._csv.writerow(self._csv_cols)
+
+    def _log_row(self, now, sp, pwm, diag, tick_us) -> None:
+        if self._csv is None:
+            return
+        nav = self.nav
+        row = {"t_s": now, "step": sp.step_name if sp else "", "safety": self.safety_state.state,
+               "armed": int(self.armed), "mode": self.custom_mode, "north_m": nav.north_m, "east_m": nav.east_m,
+               "heading_rad": nav.heading_rad, "roll_rad": nav.roll_rad, "surge_m_s": nav.surge_m_s,
+               "sway_m_s": nav.sway_m_s, "yaw_rate_rad_s": nav.yaw_rate_rad_s, "roll_rate_rad_s": nav.roll_rate_rad_s,
+               "attitude_age_s": nav.attitude_age_s(now), "position_age_s": nav.position_age_s(now),
+               "heartbeat_age_s": self.link.heartbeat_age_s(), "tick_us": tick_us}
+        if sp is not None:
+            row.update(sp_surge_m_s=sp.surge_m_s, sp_heading_rad=sp.heading_rad, sp_roll_rate_rad_s=sp.roll_rate_rad_s,
+                       sp_hold_north_m=sp.hold_north_m, sp_hold_east_m=sp.hold_east_m)
+        row.update(diag)
+        for a, p in zip(self.vehicle.actuators, pwm or ()):
+            row[f"pwm_{a.name}"] = p
+        self._csv.writerow(["" if row.get(c) is None else (f"{row[c]:.6g}" if isinstance(row[c], float) else row[c])
+                            for c in self._csv_cols])
+
+    def _send(self, msgs) -> None:
+        for m in msgs:
+            self.link.send(m)
+
+    def tick(self) -> bool:
+        """One control period; False when the mission is over."""
+        now = self.clock.now()
+        self.link.heartbeat_if_due()
+        self._pump()
+        origin = self._home
+        self.nav = update(self.nav, now, self._gps, self._att, EstimatorParams(), origin)
+        self._gps.clear()
+        self._att.clear()
+        faults = safety.assess(now, self.safety_params, self.link.heartbeat_age_s(), self.nav.attitude_age_s(now),
+                               self.nav.position_age_s(now), self.needs_position(), self.armed,
+                               self.custom_mode == self.manual_mode(), self.nav.gps_fix_type >= 3)
+        action, self.safety_state, events = safety.step(self.safety_state, now, faults, self.safety_params)
+        for e in events:
+            self._announce(e)
+        sp, pwm, diag = None, None, {}
+        mav, tgt = (self.link.mav, self.link.target_system) if self.link.conn is not None else (None, 1)
+        if action == safety.COMMAND:
+            sp, pwm, diag = self.pipeline.tick(self.nav, now, self.period_s)
+            if self.pipeline.progress.done:
+                return False
+            if mav is not None:
+                self._send(self.backend.messages(mav, tgt, pwm))
+        elif action == safety.NEUTRAL and mav is not None:
+            pwm = self.pipeline.neutral()
+            self._send(self.backend.messages(mav, tgt, pwm))
+        elif action == safety.RELEASE and mav is not None:
+            self._send(self.backend.release(mav, tgt))
+            self.pipeline.reset_controllers()
+        self._last = (now, sp, pwm, diag)
+        return True
+
+    def run(self, max_duration_s: float | None = None) -> dict:
+        self._open_log()
+        start = self.clock.now()
+        k = 0
+        try:
+            while self.running:
+                t_start_wall = time.monotonic()
+                alive = self.tick()
+                work = time.monotonic() - t_start_wall
+                self.stats.record(t_start_wall, work)
+                now, sp, pwm, diag = self._last
+                self._log_row(now, sp, pwm, diag, work * 1e6)
+                if self.status_line:
+                    self._print_status(now, sp, pwm)
+                if not alive:
+                    self.stop_reason = "mission complete"
+                    break
+                if max_duration_s is not None and now - start > max_duration_s:
+                    self.stop_reason = "duration reached"
+                    break
+                k += 1
+                deadline = start + k * self.period_s
+                lateness = self.clock.now() - deadline
+                if lateness > self.period_s:
+                    self.stats.overruns += 1
+                    if lateness > 3 * self.period_s:  # skip the missed ticks instead of bursting
+                        k = int((self.clock.now() - start) / self.period_s) + 1
+                        deadline = start + k * self.period_s
+                self.clock.sleep_until(deadline)
+        except Exception as exc:
+            self.stop_reason = f"exception: {exc!r}"
+            raise
+        finally:
+            self.shutdown(self.stop_reason or "stopped")
+        return self.stats.summary()
+
+    def shutdown(self, reason: str) -> None:
+        """Neutral, then release every channel touched, and say why."""
+        if self.link.conn is not None and self.backend is not None:
+            self._announce(f"stop: {reason}")
+            mav, tgt = self.link.mav, self.link.target_system
+            t_end = time.monotonic() + self.safety_params.neutral_hold_s / max(1.0, self.clock.speedup)
+            while time.monotonic() < t_end:
+                self._send(self.backend.messages(mav, tgt, self.pipeline.neutral()))
+                time.sleep(self.period_s / max(1.0, self.clock.speedup))
+            for _ in range(3):
+                self._send(self.backend.release(mav, tgt))
+        if self._csv is not None:
+            self._csv_file.close()
+            self._csv = None
+        if self.status_line:
+            sys.stderr.write("\n")
+
+    def _print_status(self, now, sp, pwm) -> None:
+        wall = time.monotonic()
+        if wall - self._last_status < 0.5:
+            return
+        self._last_status = wall
+        nav = self.nav
+        mode = "MANUAL" if self.custom_mode == self.manual_mode() else str(self.custom_mode)
+        line = (f"\r{self.cfg.profile} {mode} {'ARMED' if self.armed else 'disarmed'} {self.safety_state.state:<8} "
+                f"hb {self.link.heartbeat_age_s():4.1f}s att {nav.attitude_age_s(now):4.2f}s "
+                f"pos {nav.position_age_s(now):4.2f}s | u {nav.surge_m_s:5.2f} m/s hdg {math.degrees(nav.heading_rad):6.1f} ")
+        if sp is not None and sp.surge_m_s is not None:
+            line += f"sp {sp.surge_m_s:4.2f} "
+        if sp is not None and sp.heading_rad is not None:
+            line += f"hdg_sp {math.degrees(sp.heading_rad):6.1f} "
+        if pwm:
+            line += "pwm " + " ".join(f"{p:4.0f}" for p in pwm)
+        sys.stderr.write(line[:160].ljust(160))
+        sys.stderr.flush()
+
+
+def install_signal_handlers(app: Companion) -> None:
+    def stop(signum, frame):
+        app.running = False
+        app.stop_reason = f"signal {signal.Signals(signum).name}"
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)

@@ -1,0 +1,157 @@
+"""The MAVLink link to the autopilot: URLs users know, an onboard-computer heartbeat, reconnects,
+and a .tlog of both directions that pymavlink's mavlogdump reads."""
+from __future__ import annotations
+
+import logging
+import struct
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+
+log = logging.getLogger("companion")
+
+MAV_COMP_ID_ONBOARD_COMPUTER = 191
+DEFAULT_SYSID = 255  # ArduPilot's default SYSID_MYGCS: overrides from here are accepted
+
+
+def pymavlink_url(url: str) -> tuple[str, int | None]:
+    """Accept ``/dev/ttyACM0,115200``, ``serial:/dev/ttyAMA0:921600``, ``udpin:H:P``, ``udpout:H:P``,
+    ``tcp:H:P`` (and pymavlink's other forms) and return (device, baud)."""
+    if url.startswith("serial:"):
+        dev, _, baud = url[len("serial:"):].rpartition(":")
+        if not dev or not baud.isdigit():
+            raise ValueError(f"{url!r}: expected serial:DEVICE:BAUD")
+        return dev, int(baud)
+    if "," in url and not url.startswith(("udp", "tcp")):
+        dev, baud = url.split(",", 1)
+        if not baud.isdigit():
+            raise ValueError(f"{url!r}: expected DEVICE,BAUD")
+        return dev, int(baud)
+    if url.startswith(("udpin:", "udpout:", "udp:", "tcp:", "tcpin:")) or url.startswith("/dev/"):
+        return url, None
+    raise ValueError(f"{url!r}: expected /dev/ttyX,BAUD, serial:DEV:BAUD, udpin:H:P, udpout:H:P or tcp:H:P")
+
+
+class TlogWriter:
+    """Each record: 8-byte big-endian microseconds since the epoch, then the raw frame."""
+
+    def __init__(self, path: Path):
+        self.f = open(path, "wb")
+
+    def write(self, frame: bytes) -> None:
+        self.f.write(struct.pack(">Q", int(time.time() * 1e6)) + frame)
+
+    def close(self) -> None:
+        self.f.close()
+
+
+class AutopilotLink:
+    def __init__(self, url: str, clock, sysid: int = DEFAULT_SYSID, compid: int = MAV_COMP_ID_ONBOARD_COMPUTER,
+                 tlog: Path | None = None, signing_key: bytes | None = None):
+        self.url, self.sysid, self.compid, self.clock = url, sysid, compid, clock
+        self.device, self.baud = pymavlink_url(url)
+        self.tlog = TlogWriter(tlog) if tlog else None
+        self.signing_key = signing_key
+        self.conn = None
+        self.target_system = 1
+        self.last_heartbeat_s: float | None = None   # companion clock
+        self.last_heartbeat = None
+        self._next_own_heartbeat = 0.0
+        self._reopen_at = 0.0
+
+    def open(self) -> bool:
+        try:
+            kw = {"source_system": self.sysid, "source_component": self.compid, "autoreconnect": True}
+            if self.baud:
+                kw["baud"] = self.baud
+            self.conn = mavutil.mavlink_connection(self.device, **kw)
+            self.conn.mav.robust_parsing = True
+            if self.signing_key:
+                self.conn.setup_signing(self.signing_key, sign_outgoing=True)
+            if self.tlog:
+                link = self
+
+                def _sent(msg, _orig=self.conn.mav.send):
+                    _orig(msg)
+                    link.tlog.write(bytes(msg.get_msgbuf()))
+                self.conn.mav.send = _sent
+            return True
+        except (OSError, ValueError) as exc:
+            log.warning("cannot open %s: %s", self.url, exc)
+            self.conn = None
+            self._reopen_at = time.monotonic() + 1.0
+            return False
+
+    @property
+    def mav(self):
+        return self.conn.mav
+
+    def close(self) -> None:
+        if self.conn is not None:
+            try:
+                self.conn.close()
+            except OSError:
+                pass
+        if self.tlog:
+            self.tlog.close()
+
+    def heartbeat_age_s(self) -> float:
+        return float("inf") if self.last_heartbeat_s is None else self.clock.now() - self.last_heartbeat_s
+
+    def poll(self) -> list:
+        """Every message waiting, non-blocking; reopens a lost device after a pause."""
+        if self.conn is None:
+            if time.monotonic() >= self._reopen_at:
+                self.open()
+            return []
+        out = []
+        for _ in range(1000):
+            try:
+                msg = self.conn.recv_msg()
+            except (OSError, ValueError) as exc:
+                log.warning("link %s: %s; reopening", self.url, exc)
+                self.close_conn()
+                break
+            if msg is None:
+                break
+            if msg.get_type() == "BAD_DATA":
+                continue
+            if self.tlog:
+                self.tlog.write(bytes(msg.get_msgbuf()))
+            if (msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1
+                    and msg.type not in (mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER)):
+                self.target_system = msg.get_srcSystem()
+                self.last_heartbeat_s = self.clock.now()
+                self.last_heartbeat = msg
+            out.append(msg)
+        return out
+
+    def close_conn(self) -> None:
+        try:
+            self.conn.close()
+        except (OSError, AttributeError):
+            pass
+        self.conn = None
+        self._reopen_at = time.monotonic() + 1.0
+
+    def send(self, msg) -> None:
+        if self.conn is None:
+            return
+        try:
+            self.conn.mav.send(msg)
+        except (OSError, ValueError) as exc:
+            log.warning("send on %s failed: %s", self.url, exc)
+            self.close_conn()
+
+    def heartbeat_if_due(self) -> None:
+        now = time.monotonic()
+        if self.conn is not None and now >= self._next_own_heartbeat:
+            self._next_own_heartbeat = now + 1.0
+            self.send(self.mav.heartbeat_encode(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+                                                mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                                                mavutil.mavlink.MAV_STATE_ACTIVE))
+
+    def statustext(self, text: str, severity: int = mavutil.mavlink.MAV_SEVERITY_WARNING) -> None:
+        if self.conn is not None:
+            self.send(self.mav.statustext_encode(severity, text.encode()[:50]))

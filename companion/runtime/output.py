@@ -1,0 +1,186 @@
+"""Output backends: actuator PWMs to the MAVLink messages that make ArduPilot drive them.
+
+Actuator i of the vehicle file is SERVO(i+1) of the autopilot; at connect each backend
+checks the autopilot's SERVOn_FUNCTION (and RC calibration) so what it sends lands where
+it should, and refuses with the reason otherwise.
+  rc-override      Rover sticks (ch1 steering, ch3 throttle; RCIN passthrough channels for
+                   the rest) or ArduSub sticks (ch5 forward, ch2 roll, ...), inverting
+                   ArduPilot's RC normalisation (trim, dead zone, min/max) and skid mixing.
+  rc-passthrough   one RC channel per thruster (SERVOn_FUNCTION = 51..66, RCIN1..16).
+  servo            MAV_CMD_DO_SET_SERVO on outputs whose function is 0 (unassigned).
+  manual-control   MANUAL_CONTROL (Rover: y steering, z throttle, -1000..1000).
+Release: channels 1-8 with 0, 9-18 with 65534; servos back to trim.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pymavlink import mavutil
+
+GROUND_STEERING, THROTTLE, THROTTLE_LEFT, THROTTLE_RIGHT = 26, 70, 73, 74
+RCIN1, RCIN16 = 51, 66
+SUB_MOTOR_CHANNEL = {33: 5, 34: 2, 35: 4, 36: 6, 37: 3, 38: 1}  # this project's ArduSub 2-DOF frame
+NO_CHANGE, RELEASE_LOW, RELEASE_HIGH = 65535, 0, 65534
+
+
+class OutputConfigError(RuntimeError):
+    pass
+
+
+@dataclass
+class AutopilotParams:
+    values: dict[str, float]
+
+    def get(self, name: str, default: float | None = None) -> float:
+        if name in self.values:
+            return self.values[name]
+        if default is None:
+            raise OutputConfigError(f"the autopilot did not report parameter {name}")
+        return default
+
+
+def stick_pwm(normalised: float, ch: int, p: AutopilotParams) -> int:
+    """Inverse of ArduPilot's RC normalisation: the RC PWM that reads as this -1..1 stick."""
+    x = max(-1.0, min(1.0, normalised))
+    trim, lo, hi, dz = (p.get(f"RC{ch}_TRIM", 1500), p.get(f"RC{ch}_MIN", 1100), p.get(f"RC{ch}_MAX", 1900),
+                        p.get(f"RC{ch}_DZ", 0))
+    if abs(x) < 1e-6:
+        return int(trim)
+    if x > 0:
+        return int(round(trim + dz + x * (hi - trim - dz)))
+    return int(round(trim - dz + x * (trim - lo - dz)))
+
+
+def servo_normalised(pwm: float, n: int, p: AutopilotParams) -> float:
+    trim, lo, hi = p.get(f"SERVO{n}_TRIM", 1500), p.get(f"SERVO{n}_MIN", 1100), p.get(f"SERVO{n}_MAX", 1900)
+    x = (pwm - trim) / (hi - trim) if pwm >= trim else (pwm - trim) / (trim - lo)
+    return -x if p.get(f"SERVO{n}_REVERSED", 0) else x
+
+
+class Backend:
+    name = ""
+
+    def __init__(self, n_actuators: int, params: AutopilotParams, frame: str):
+        self.n, self.p, self.frame = n_actuators, params, frame
+        self.functions = [int(params.get(f"SERVO{i + 1}_FUNCTION")) for i in range(n_actuators)]
+        self.touched: set[int] = set()
+
+    def messages(self, mav, target: int, pwm: tuple[float, ...]) -> list:
+        raise NotImplementedError
+
+    def release(self, mav, target: int) -> list:
+        return []
+
+
+class RcChannelsBackend(Backend):
+    """Shared by rc-override and rc-passthrough: build the 18 channel values, then release them."""
+
+    def _channels(self, pwm) -> dict[int, int]:
+        raise NotImplementedError
+
+    def messages(self, mav, target, pwm):
+        values = [NO_CHANGE] * 8 + [0] * 10
+        for ch, v in self._channels(pwm).items():
+            values[ch - 1] = int(v)
+            self.touched.add(ch)
+        return [mav.rc_channels_override_encode(target, 1, *values)]
+
+    def release(self, mav, target):
+        values = [NO_CHANGE] * 8 + [0] * 10
+        for ch in self.touched:
+            values[ch - 1] = RELEASE_LOW if ch <= 8 else RELEASE_HIGH
+        return [mav.rc_channels_override_encode(target, 1, *values)] if self.touched else []
+
+
+class RcOverrideBackend(RcChannelsBackend):
+    name = "rc-override"
+
+    def __init__(self, n, params, frame):
+        super().__init__(n, params, frame)
+        if frame == "sub":
+            bad = [i + 1 for i, f in enumerate(self.functions) if f not in SUB_MOTOR_CHANNEL]
+        else:
+            ok = {GROUND_STEERING, THROTTLE, THROTTLE_LEFT, THROTTLE_RIGHT} | set(range(RCIN1, RCIN16 + 1))
+            bad = [i + 1 for i, f in enumerate(self.functions) if f not in ok]
+            if (THROTTLE_LEFT in self.functions) != (THROTTLE_RIGHT in self.functions):
+                raise OutputConfigError("skid steering needs both SERVOn_FUNCTION 73 and 74")
+        if bad:
+            raise OutputConfigError(f"rc-override cannot reach SERVO{bad} (function "
+                                    f"{[self.functions[b - 1] for b in bad]}); use rc-passthrough or servo")
+        self.steer_ch, self.thr_ch = int(params.get("RCMAP_ROLL", 1)), int(params.get("RCMAP_THROTTLE", 3))
+
+    def _channels(self, pwm):
+        out: dict[int, int] = {}
+        norm = {f: servo_normalised(pwm[i], i + 1, self.p) for i, f in enumerate(self.functions)}
+        if self.frame == "sub":
+            for f, ch in SUB_MOTOR_CHANNEL.items():
+                if f in norm:
+                    out[ch] = stick_pwm(norm[f], ch, self.p)
+            return out
+        if THROTTLE_LEFT in norm:  # skid steering: left = thr + str, right = thr - str
+            thr = 0.5 * (norm[THROTTLE_LEFT] + norm[THROTTLE_RIGHT])
+            steer = 0.5 * (norm[THROTTLE_LEFT] - norm[THROTTLE_RIGHT])
+            out[self.thr_ch], out[self.steer_ch] = stick_pwm(thr, self.thr_ch, self.p), stick_pwm(steer, self.steer_ch, self.p)
+        if THROTTLE in norm:
+            out[self.thr_ch] = stick_pwm(norm[THROTTLE], self.thr_ch, self.p)
+        if GROUND_STEERING in norm:
+            out[self.steer_ch] = stick_pwm(norm[GROUND_STEERING], self.steer_ch, self.p)
+        for i, f in enumerate(self.functions):
+            if RCIN1 <= f <= RCIN16:
+                out[f - RCIN1 + 1] = int(round(pwm[i]))
+        return out
+
+
+class RcPassthroughBackend(RcChannelsBackend):
+    name = "rc-passthrough"
+
+    def __init__(self, n, params, frame):
+        super().__init__(n, params, frame)
+        bad = [i + 1 for i, f in enumerate(self.functions) if not RCIN1 <= f <= RCIN16]
+        if bad:
+            raise OutputConfigError(f"rc-passthrough needs SERVOn_FUNCTION 51..66 (RCIN1..16) on SERVO{bad}")
+
+    def _channels(self, pwm):
+        return {f - RCIN1 + 1: int(round(pwm[i])) for i, f in enumerate(self.functions)}
+
+
+class ServoBackend(Backend):
+    name = "servo"
+
+    def __init__(self, n, params, frame):
+        super().__init__(n, params, frame)
+        bad = [i + 1 for i, f in enumerate(self.functions) if f != 0]
+        if bad:
+            raise OutputConfigError(f"servo output needs SERVOn_FUNCTION 0 (unassigned) on SERVO{bad}; "
+                                    "ArduPilot refuses DO_SET_SERVO on assigned outputs")
+
+    def messages(self, mav, target, pwm):
+        self.touched.update(range(1, self.n + 1))
+        return [mav.command_long_encode(target, 1, mavutil.mavlink.MAV_CMD_DO_SET_SERVO, 0, i + 1,
+                                        int(round(pwm[i])), 0, 0, 0, 0, 0) for i in range(self.n)]
+
+    def release(self, mav, target):
+        return [mav.command_long_encode(target, 1, mavutil.mavlink.MAV_CMD_DO_SET_SERVO, 0, n,
+                                        int(self.p.get(f"SERVO{n}_TRIM", 1500)), 0, 0, 0, 0, 0)
+                for n in sorted(self.touched)]
+
+
+class ManualControlBackend(RcOverrideBackend):
+    name = "manual-control"
+
+    def messages(self, mav, target, pwm):
+        ch = self._channels(pwm)
+        if self.frame == "sub":
+            def axis(c):
+                return int(max(-1000, min(1000, (ch.get(c, 1500) - 1500) * 2)))
+            z = int(max(0, min(1000, ch.get(3, 1500) - 1000)))
+            return [mav.manual_control_encode(target, axis(5), axis(6), z, axis(4), 0)]
+        y = int(max(-1000, min(1000, (ch.get(self.steer_ch, 1500) - 1500) * 2)))
+        z = int(max(-1000, min(1000, (ch.get(self.thr_ch, 1500) - 1500) * 2)))
+        return [mav.manual_control_encode(target, 0, y, z, 0, 0)]
+
+    def release(self, mav, target):
+        return [mav.manual_control_encode(target, 0, 0, 500 if self.frame == "sub" else 0, 0, 0)]
+
+
+BACKENDS = {b.name: b for b in (RcOverrideBackend, RcPassthroughBackend, ServoBackend, ManualControlBackend)}
