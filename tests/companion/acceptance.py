@@ -1,0 +1,96 @@
+"""Run the companion as a process against the SITL process and watch the truth on a second link."""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pymavlink import mavutil
+
+from companion.plot import read_log
+from tests.sitl.sitl_process import SitlProcess
+
+
+class Observer(threading.Thread):
+    """A ground station on its own TCP connection, recording the SITL's (noise-free) position
+    messages: LOCAL_POSITION_NED velocities and GLOBAL_POSITION_INT heading are the true state."""
+
+    def __init__(self, port: int):
+        super().__init__(daemon=True)
+        self.conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=250, source_component=190)
+        self.rows: list[tuple] = []
+        self.attitude: list[tuple] = []
+        self.stop_flag = False
+        self._hdg = 0.0
+
+    def run(self):
+        c = self.conn
+        c.wait_heartbeat(timeout=10)
+        for msg_id in (32, 33, 30):
+            c.mav.command_long_send(1, 1, 511, 0, msg_id, 50_000, 0, 0, 0, 0, 0)
+        while not self.stop_flag:
+            m = c.recv_match(blocking=True, timeout=0.2)
+            if m is None:
+                continue
+            if m.get_type() == "GLOBAL_POSITION_INT":
+                self._hdg = math.radians(m.hdg / 100.0)
+            elif m.get_type() == "LOCAL_POSITION_NED":
+                surge = m.vx * math.cos(self._hdg) + m.vy * math.sin(self._hdg)
+                self.rows.append((m.time_boot_ms / 1000.0, m.x, m.y, surge, self._hdg))
+            elif m.get_type() == "ATTITUDE":
+                self.attitude.append((m.time_boot_ms / 1000.0, m.rollspeed))
+        c.close()
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        a = np.array(self.rows)
+        return {"t": a[:, 0], "north": a[:, 1], "east": a[:, 2], "surge": a[:, 3], "heading": np.unwrap(a[:, 4])}
+
+
+@dataclass
+class Run:
+    truth: dict
+    log: dict
+    returncode: int
+    stdout: str
+    stderr: str
+    roll_rate: np.ndarray
+
+    def step_window(self, name: str) -> tuple[float, float]:
+        t = self.log["t_s"][self.log["step"] == name]
+        return float(t[0]), float(t[-1])
+
+    def truth_in(self, name: str, key: str, skip_s: float = 0.0):
+        a, b = self.step_window(name)
+        sel = (self.truth["t"] >= a + skip_s) & (self.truth["t"] <= b)
+        return self.truth["t"][sel] - a, self.truth[key][sel]
+
+
+def run_mission(tmp_path: Path, *, plant: str, model: str, controller: str, steps: list[dict],
+                sitl_args: tuple = (), speedup: float = 10.0, connect: str = "tcp", output: str = "rc-override",
+                extra: tuple = ()) -> Run:
+    mission = tmp_path / "mission.yaml"
+    mission.write_text(yaml.safe_dump({"name": "acceptance", "steps": steps}))
+    endpoints = ("tcpin:127.0.0.1:0", "udpin:127.0.0.1:0", "pty")
+    with SitlProcess(*sitl_args, vehicle=plant, speedup=speedup, endpoints=endpoints) as sitl:
+        url = {"tcp": f"tcp:127.0.0.1:{sitl.tcp_port}", "udp": f"udpout:127.0.0.1:{sitl.udp_port}",
+               "serial": f"{sitl.pty_path},115200"}[connect]
+        obs = Observer(sitl.tcp_port)
+        obs.start()
+        total = sum(s["duration_s"] for s in steps)
+        proc = subprocess.run([sys.executable, "-m", "companion.cli", "run", "--connect", url, "--vehicle", model,
+                               "--controller", controller, "--mission", str(mission), "--clock", "vehicle",
+                               "--speedup", str(speedup), "--arm", "--log", str(tmp_path / "log"),
+                               "--output", output, *extra],
+                              capture_output=True, text=True, timeout=60 + 3 * total / speedup)
+        time.sleep(0.2)
+        obs.stop_flag = True
+        obs.join(5)
+    log = read_log(tmp_path / "log" / "companion.csv") if (tmp_path / "log" / "companion.csv").exists() else {}
+    att = np.array(obs.attitude) if obs.attitude else np.zeros((0, 2))
+    return Run(obs.arrays() if obs.rows else {}, log, proc.returncode, proc.stdout, proc.stderr, att)

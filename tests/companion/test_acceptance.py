@@ -1,0 +1,114 @@
+"""Issue acceptance: the companion process drives the SITL process over real links; the truth
+comes from the SITL on a second connection.  Numbers are the issue's."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from companion.config.vehicle import VEHICLE_DIR
+from companion.metrics import step_metrics
+from tests.companion.acceptance import run_mission
+
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
+VEH = str(VEHICLE_DIR)
+
+
+def test_touristant_surge_step_and_heading_step(tmp_path):
+    run = run_mission(tmp_path, plant="touristant", model=f"{VEH}/touristant.yaml",
+                      controller="touristant_surge_heading",
+                      steps=[{"name": "surge", "duration_s": 60, "surge_m_s": 2.0, "heading_deg": 0},
+                             {"name": "turn", "duration_s": 60, "surge_m_s": 2.0, "heading_deg": 90}])
+    assert run.returncode == 0, run.stderr
+    t, u = run.truth_in("surge", "surge")
+    m = step_metrics(t, u, 0.0, 2.0)
+    print("touristant surge step:", m)
+    assert m.steady_error_pct <= 1.0, m
+    assert m.overshoot_pct <= 2.0, m
+    t, h = run.truth_in("turn", "heading")
+    hdg = np.degrees(h)
+    m = step_metrics(t, hdg, 0.0, 90.0, band_abs=2.0)
+    print("touristant heading step:", m)
+    assert m.settling_time_s < 40.0, m  # settles within 2 degrees and stays there
+    assert abs(np.mean(hdg[t > 45]) - 90.0) < 2.0
+
+
+def test_auv_surge_while_roll_rate_is_held(tmp_path):
+    run = run_mission(tmp_path, plant="auv_2dof", model=f"{VEH}/auv_2dof.yaml", controller="auv_surge_roll",
+                      steps=[{"name": "run", "duration_s": 60, "surge_m_s": 1.5, "roll_rate_deg_s": 10}])
+    assert run.returncode == 0, run.stderr
+    t, u = run.truth_in("run", "surge")
+    m = step_metrics(t, u, 0.0, 1.5)
+    print("auv surge:", m)
+    assert m.steady_error_pct <= 1.0, m       # seed 000's claim
+    a, b = run.step_window("run")
+    sel = (run.roll_rate[:, 0] > a + 30) & (run.roll_rate[:, 0] < b)
+    assert np.degrees(np.mean(run.roll_rate[sel, 1])) == pytest.approx(10.0, abs=0.5)
+
+
+def _hold(run, skip_s=30.0):
+    t, n = run.truth_in("hold", "north", skip_s)
+    _, e = run.truth_in("hold", "east", skip_s)
+    _, h = run.truth_in("hold", "heading", skip_s)
+    a, _ = run.step_window("hold")
+    i0 = np.searchsorted(run.truth["t"], a)
+    point = (run.truth["north"][i0], run.truth["east"][i0])
+    d = np.hypot(n - point[0], e - point[1])
+    herr = np.degrees(np.abs((h + math.pi) % (2 * math.pi) - math.pi))
+    return d, herr
+
+
+STATION = [{"name": "hold", "duration_s": 150, "hold": "here", "heading_deg": 0}]
+SEA = ("--wind", "10,0", "--waves", "0.3")
+
+
+def test_mu_asv_station_keeping_in_wind_and_waves(tmp_path):
+    run = run_mission(tmp_path, plant="mu_asv", model=f"{VEH}/mu_asv.yaml", controller="mu_asv_station",
+                      steps=STATION, sitl_args=SEA)
+    assert run.returncode == 0, run.stderr
+    d, herr = _hold(run)
+    print("station keeping: within 1 m", np.mean(d <= 1.0), "p95 m", np.percentile(d, 95),
+          "within 5 deg", np.mean(herr <= 5.0), "p95 deg", np.percentile(herr, 95))
+    assert np.mean(d <= 1.0) >= 0.95, np.percentile(d, 95)
+    assert np.mean(herr <= 5.0) >= 0.95, np.percentile(herr, 95)
+
+
+def test_mu_asv_station_keeping_with_model_mismatch(tmp_path):
+    """The plant is 20 % heavier with 30 % less drag than the companion's vehicle file."""
+    data = yaml.safe_load((VEHICLE_DIR / "mu_asv.yaml").read_text())
+    data["rigid_body"]["mass_kg"] *= 1.2
+    for k in ("x_abs_u_u_kg_m", "y_v_kg_s", "y_abs_v_v_kg_m", "n_r_kg_m2_s", "n_abs_r_r_kg_m2"):
+        data["damping"][k] *= 0.7
+    plant = tmp_path / "mu_asv_heavy.yaml"
+    plant.write_text(yaml.safe_dump(data))
+    run = run_mission(tmp_path, plant=str(plant), model=f"{VEH}/mu_asv.yaml", controller="mu_asv_station",
+                      steps=STATION, sitl_args=SEA)
+    assert run.returncode == 0, run.stderr
+    d, herr = _hold(run)
+    print("mismatch: within 2 m", np.mean(d <= 2.0), "p95 m", np.percentile(d, 95),
+          "within 10 deg", np.mean(herr <= 10.0), "p95 deg", np.percentile(herr, 95))
+    assert np.mean(d <= 2.0) >= 0.95, np.percentile(d, 95)
+    assert np.mean(herr <= 10.0) >= 0.95, np.percentile(herr, 95)
+
+
+def test_identified_first_order_boat_tracks_a_speed_step(tmp_path):
+    run = run_mission(tmp_path, plant="mu_asv", model=f"{VEH}/mu_asv_identified.yaml",
+                      controller="identified_surge_heading",
+                      steps=[{"name": "run", "duration_s": 90, "surge_m_s": 0.6, "heading_deg": 0}])
+    assert run.returncode == 0, run.stderr
+    t, u = run.truth_in("run", "surge")
+    tail = t > 60
+    print("identified speed step: mean", np.mean(u[tail]))
+    assert abs(np.mean(u[tail]) / 0.6 - 1.0) <= 0.03, np.mean(u[tail])
+
+
+@pytest.mark.parametrize("connect", ["serial", "udp"])
+def test_drives_over_serial_pty_and_udp(tmp_path, connect):
+    run = run_mission(tmp_path, plant="touristant", model=f"{VEH}/touristant.yaml",
+                      controller="touristant_surge_heading", connect=connect,
+                      steps=[{"name": "surge", "duration_s": 40, "surge_m_s": 2.0, "heading_deg": 0}])
+    assert run.returncode == 0, run.stderr
+    t, u = run.truth_in("surge", "surge")
+    print(connect, "surge mean", np.mean(u[t > 30]))
+    assert abs(np.mean(u[t > 30]) / 2.0 - 1.0) <= 0.01
