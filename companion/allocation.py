@@ -11,6 +11,7 @@ Both report, per DOF, whether the command was limited (+1 / -1), for anti-windup
 """
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -38,10 +39,20 @@ class InverseCurve:
 
     def pwm(self, thrust_n: float) -> float:
         if thrust_n > 1e-6:
-            return float(np.interp(thrust_n, self.pos_thrust, self.pos_pwm))
+            return _interp(thrust_n, self.pos_thrust, self.pos_pwm)
         if thrust_n < -1e-6:
-            return float(np.interp(thrust_n, self.neg_thrust, self.neg_pwm))
+            return _interp(thrust_n, self.neg_thrust, self.neg_pwm)
         return PWM_NEUTRAL_US
+
+
+def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
+    """Piecewise-linear, clamped at the ends (np.interp without its per-call cost)."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, x)
+    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - xs[i - 1]) / (xs[i] - xs[i - 1])
 
 
 def inverse_curve(actuator, voltage_v: float) -> InverseCurve:
@@ -101,6 +112,10 @@ class ForceAllocator:
         self.lo, self.hi = np.array(lo), np.array(hi)
         self.lags = np.array([a.lag_s if a.kind == "thruster" else 0.0 for a in vehicle.actuators])
         self.slow = self.lags > response_time_s
+        self.static_geometry = "rudder" not in self.kinds
+        self._cache: dict = {}
+        self._decay: dict = {}
+        self._weight_cache: dict = {}
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(len(self.kinds))
@@ -115,24 +130,38 @@ class ForceAllocator:
         return b
 
     def _weights(self, dofs: tuple[str, ...]) -> np.ndarray:
+        w = self._weight_cache.get(dofs)
+        if w is None:
+            w = self._weight_cache[dofs] = self._make_weights(dofs)
+        return w
+
+    def _make_weights(self, dofs: tuple[str, ...]) -> np.ndarray:
         scale = {"X": 1.0, "Y": self.sway_weight, "N": 1.0 / self.length_m, "K": 1.0 / self.length_m}
         return np.array([scale[d] * (1.0 if d in dofs else 1e-3) for d in DOFS])
 
-    @staticmethod
-    def _solve(b, w, tau, lo, hi):
-        """Weighted least squares with a little damping, then clipped to the limits."""
+    def _solve(self, b, w, tau, lo, hi, key=None):
+        """Weighted least squares with a little damping, then clipped to the limits.  The
+        solution matrix is cached under ``key`` when the geometry does not change (no rudder)."""
         if b.shape[1] == 0:
             return np.zeros(0)
-        bw = w[:, None] * b
-        u = np.linalg.solve(bw.T @ bw + 1e-9 * np.eye(b.shape[1]), bw.T @ (w * tau))
-        return np.clip(u, lo, hi)
+        gain = self._cache.get(key) if key is not None else None
+        if gain is None:
+            bw = w[:, None] * b
+            gain = np.linalg.solve(bw.T @ bw + 1e-9 * np.eye(b.shape[1]), bw.T * w)
+            if key is not None:
+                self._cache[key] = gain
+        return np.minimum(np.maximum(gain @ tau, lo), hi)
 
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
                  thrust_state: np.ndarray, dt: float) -> tuple[AllocationResult, np.ndarray]:
         tau = np.array(tau, float)
-        b, w = self._b(surge_m_s), self._weights(dofs)
-        u_all = self._solve(b, w, tau, self.lo, self.hi)
-        decay = np.where(self.lags > 0, 1.0 - np.exp(-dt / np.maximum(self.lags, 1e-9)), 1.0)
+        b = self._b(surge_m_s) if not self.static_geometry else self.b_static
+        w = self._weights(dofs)
+        ck = (lambda stage: (stage, dofs)) if self.static_geometry else (lambda stage: None)
+        u_all = self._solve(b, w, tau, self.lo, self.hi, ck("all"))
+        decay = self._decay.get(dt)
+        if decay is None:
+            decay = self._decay[dt] = np.where(self.lags > 0, 1.0 - np.exp(-dt / np.maximum(self.lags, 1e-9)), 1.0)
         u_cmd = u_all.copy()
         slow = self.slow
         if slow.any():
@@ -140,7 +169,7 @@ class ForceAllocator:
             # solve them with the other DOFs de-weighted, then overdrive them so their modelled
             # thrust reaches the target in response_time_s; the fast ones fill in the rest.
             w_slow = w * np.array([1.0, 0.0, 0.0, 0.0])  # min-norm: no differential
-            u_all[slow] = self._solve(b[:, slow], w_slow, tau, self.lo[slow], self.hi[slow])
+            u_all[slow] = self._solve(b[:, slow], w_slow, tau, self.lo[slow], self.hi[slow], ck("slow"))
             gain = self.lags[slow] / self.response_time_s
             u_cmd[slow] = np.clip(thrust_state[slow] + (u_all[slow] - thrust_state[slow]) * gain,
                                   self.lo[slow], self.hi[slow])
@@ -148,17 +177,19 @@ class ForceAllocator:
             fast = ~slow
             if fast.any():
                 residual = tau - b[:, slow] @ predicted_slow
-                u_cmd[fast] = self._solve(b[:, fast], w, residual, self.lo[fast], self.hi[fast])
+                u_cmd[fast] = self._solve(b[:, fast], w, residual, self.lo[fast], self.hi[fast], ck("fast"))
             if fast.any():  # what the fast ones would give once the slow ones have arrived
-                u_all[fast] = self._solve(b[:, fast], w, tau - b[:, slow] @ u_all[slow], self.lo[fast], self.hi[fast])
+                u_all[fast] = self._solve(b[:, fast], w, tau - b[:, slow] @ u_all[slow], self.lo[fast], self.hi[fast],
+                                          ck("fast"))
         new_state = thrust_state + (u_cmd - thrust_state) * decay
         achieved = b @ new_state
-        limits = {}
-        for i, d in enumerate(DOFS):
-            short = tau[i] - b[i] @ u_all
-            limits[d] = 0 if abs(short) <= 0.02 * abs(tau[i]) + 1e-6 else (1 if short > 0 else -1)
-        pwm = tuple(self._pwm(i, u_cmd[i]) for i in range(len(u_cmd)))
-        return AllocationResult(pwm, limits, tuple(float(v) for v in u_cmd), tuple(float(v) for v in achieved)), new_state
+        shortfall = (tau - b @ u_all).tolist()
+        tau_l = tau.tolist()
+        limits = {d: 0 if abs(sh) <= 0.02 * abs(t) + 1e-6 else (1 if sh > 0 else -1)
+                  for d, sh, t in zip(DOFS, shortfall, tau_l)}
+        u_list = u_cmd.tolist()
+        pwm = tuple(self._pwm(i, v) for i, v in enumerate(u_list))
+        return AllocationResult(pwm, limits, tuple(u_list), tuple(achieved.tolist())), new_state
 
     def _pwm(self, i: int, value: float) -> float:
         kind = self.kinds[i]

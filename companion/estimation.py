@@ -12,8 +12,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from companion.frames import ned_to_body
 
 EARTH_RADIUS_M = 6378137.0
@@ -51,7 +49,7 @@ class EstimatorParams:
 class NavEstimate:
     origin: tuple[float, float] | None = None   # lat, lon of the NED origin
     x: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # north, east, v_north, v_east
-    p: tuple = tuple(tuple(100.0 if i == j else 0.0 for j in range(4)) for i in range(4))
+    p: tuple = ((100.0, 0.0, 1.0), (100.0, 0.0, 1.0))  # per axis (var p, cov pv, var v)
     kf_time_s: float | None = None
     position_stamp_s: float | None = None
     gps_fix_type: int = 0
@@ -90,59 +88,81 @@ def lat_lon_to_ned(lat: float, lon: float, origin: tuple[float, float]) -> tuple
             math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0)))
 
 
-def _predict(x, p, dt, q):
-    f = np.array([[1, 0, dt, 0], [0, 1, 0, dt], [0, 0, 1, 0], [0, 0, 0, 1]], float)
-    g = np.array([[0.5 * dt * dt, 0], [0, 0.5 * dt * dt], [dt, 0], [0, dt]])
-    return f @ x, f @ p @ f.T + (q * q) * (g @ g.T)
+class _Axis:
+    """One NED axis of the constant-velocity Kalman filter.  North and east have independent
+    noise, so the 4-state filter splits exactly into two 2-state ones, done on floats (the
+    loop's whole budget is half a millisecond)."""
 
+    __slots__ = ("p", "v", "pp", "pv", "vv")
 
-def _update(x, p, h, z, r):
-    s = h @ p @ h.T + r
-    k = p @ h.T @ np.linalg.inv(s)
-    x = x + k @ (z - h @ x)
-    p = (np.eye(4) - k @ h) @ p
-    return x, 0.5 * (p + p.T)
+    def __init__(self, p, v, pp, pv, vv):
+        self.p, self.v, self.pp, self.pv, self.vv = p, v, pp, pv, vv
 
+    def predict(self, dt: float, q: float) -> None:
+        q2 = q * q
+        self.p += self.v * dt
+        pp = self.pp + 2 * dt * self.pv + dt * dt * self.vv + q2 * dt ** 4 / 4
+        pv = self.pv + dt * self.vv + q2 * dt ** 3 / 2
+        self.vv += q2 * dt * dt
+        self.pp, self.pv = pp, pv
 
-_H_POS = np.array([[1, 0, 0, 0], [0, 1, 0, 0]], float)
-_H_VEL = np.array([[0, 0, 1, 0], [0, 0, 0, 1]], float)
+    def update_position(self, z: float, r: float) -> None:
+        s = self.pp + r
+        kp, kv = self.pp / s, self.pv / s
+        innov = z - self.p
+        self.p += kp * innov
+        self.v += kv * innov
+        self.pp, self.pv, self.vv = (1 - kp) * self.pp, (1 - kp) * self.pv, self.vv - kv * self.pv
+
+    def update_velocity(self, z: float, r: float) -> None:
+        s = self.vv + r
+        kp, kv = self.pv / s, self.vv / s
+        innov = z - self.v
+        self.p += kp * innov
+        self.v += kv * innov
+        self.pp, self.pv, self.vv = self.pp - kp * self.pv, (1 - kv) * self.pv, (1 - kv) * self.vv
 
 
 def update(est: NavEstimate, now_s: float, gps: list[GpsObservation], attitude: list[AttitudeObservation],
            params: EstimatorParams = EstimatorParams(), origin: tuple[float, float] | None = None) -> NavEstimate:
     """Advance the estimate to ``now_s`` with the observations that arrived since the last call."""
+    changes: dict = {}
     if attitude:
-        a = max(attitude, key=lambda o: o.stamp_s)
-        est = replace(est, roll_rad=a.roll_rad, heading_rad=a.heading_rad, roll_rate_rad_s=a.roll_rate_rad_s,
-                      yaw_rate_rad_s=a.yaw_rate_rad_s, attitude_stamp_s=a.stamp_s)
-    if origin is not None and est.origin is None:
-        est = replace(est, origin=origin)
-    x, p = np.array(est.x), np.array(est.p)
+        a = attitude[-1] if len(attitude) == 1 else max(attitude, key=lambda o: o.stamp_s)
+        changes.update(roll_rad=a.roll_rad, heading_rad=a.heading_rad, roll_rate_rad_s=a.roll_rate_rad_s,
+                       yaw_rate_rad_s=a.yaw_rate_rad_s, attitude_stamp_s=a.stamp_s)
+    est_origin = est.origin if est.origin is not None else origin
+    (n0, e0, vn0, ve0), (pn, pe) = est.x, est.p
+    north, east = _Axis(n0, vn0, *pn), _Axis(e0, ve0, *pe)
     t = est.kf_time_s
-    for g in sorted(gps, key=lambda o: o.stamp_s):
+    for g in (sorted(gps, key=lambda o: o.stamp_s) if len(gps) > 1 else gps):
+        changes["gps_fix_type"] = g.fix_type
         if g.fix_type < params.min_fix_type:
-            est = replace(est, gps_fix_type=g.fix_type)
             continue
-        if est.origin is None:
-            est = replace(est, origin=(g.lat_deg, g.lon_deg))
+        if est_origin is None:
+            est_origin = (g.lat_deg, g.lon_deg)
+        n, e = lat_lon_to_ned(g.lat_deg, g.lon_deg, est_origin)
+        c = math.radians(g.course_deg)
+        vn, ve = g.speed_m_s * math.cos(c), g.speed_m_s * math.sin(c)
         if t is None:  # first fix: start the filter on it
-            n, e = lat_lon_to_ned(g.lat_deg, g.lon_deg, est.origin)
-            c = math.radians(g.course_deg)
-            x = np.array([n, e, g.speed_m_s * math.cos(c), g.speed_m_s * math.sin(c)])
-            p = np.diag([g.eph_m ** 2, g.eph_m ** 2, 1.0, 1.0])
-            t = g.stamp_s
+            var = g.eph_m ** 2
+            north, east = _Axis(n, vn, var, 0.0, 1.0), _Axis(e, ve, var, 0.0, 1.0)
         else:
             if g.stamp_s > t:
-                x, p = _predict(x, p, g.stamp_s - t, params.accel_std_m_s2)
-                t = g.stamp_s
-            n, e = lat_lon_to_ned(g.lat_deg, g.lon_deg, est.origin)
-            pos_std = max(params.min_position_std_m, g.eph_m)
-            x, p = _update(x, p, _H_POS, np.array([n, e]), np.eye(2) * pos_std ** 2)
-            c = math.radians(g.course_deg)
-            x, p = _update(x, p, _H_VEL, np.array([g.speed_m_s * math.cos(c), g.speed_m_s * math.sin(c)]),
-                           np.eye(2) * params.velocity_std_m_s ** 2)
-        est = replace(est, position_stamp_s=g.stamp_s, gps_fix_type=g.fix_type)
+                north.predict(g.stamp_s - t, params.accel_std_m_s2)
+                east.predict(g.stamp_s - t, params.accel_std_m_s2)
+            r_pos = max(params.min_position_std_m, g.eph_m) ** 2
+            r_vel = params.velocity_std_m_s ** 2
+            north.update_position(n, r_pos)
+            east.update_position(e, r_pos)
+            north.update_velocity(vn, r_vel)
+            east.update_velocity(ve, r_vel)
+        t = max(t, g.stamp_s) if t is not None else g.stamp_s
+        changes["position_stamp_s"] = g.stamp_s
     if t is not None and now_s > t:
-        x, p = _predict(x, p, now_s - t, params.accel_std_m_s2)
+        north.predict(now_s - t, params.accel_std_m_s2)
+        east.predict(now_s - t, params.accel_std_m_s2)
         t = now_s
-    return replace(est, x=tuple(float(v) for v in x), p=tuple(tuple(float(v) for v in row) for row in p), kf_time_s=t)
+    changes.update(origin=est_origin, x=(north.p, east.p, north.v, east.v),
+                   p=((north.pp, north.pv, north.vv), (east.pp, east.pv, east.vv)), kf_time_s=t)
+    return replace(est, **changes)

@@ -106,15 +106,22 @@ class AutopilotLink:
                 self.open()
             return []
         out = []
-        for _ in range(1000):
-            try:
-                msg = self.conn.recv_msg()
-            except (OSError, ValueError) as exc:
-                log.warning("link %s: %s; reopening", self.url, exc)
-                self.close_conn()
-                break
-            if msg is None:
-                break
+        chunks = []
+        try:
+            for _ in range(64):  # raw bytes first, then one parse: far cheaper than recv_msg per message
+                data = self.conn.recv(65536)
+                if not data:
+                    break
+                chunks.append(bytes(data))
+            msgs = self.conn.mav.parse_buffer(b"".join(chunks)) or [] if chunks else []
+        except (OSError, ValueError) as exc:
+            log.warning("link %s: %s; reopening", self.url, exc)
+            self.close_conn()
+            return out
+        except Exception as exc:  # a malformed frame must never stop the loop
+            log.warning("link %s: parser error %r; skipped", self.url, exc)
+            msgs = []
+        for msg in msgs:
             if msg.get_type() == "BAD_DATA":
                 continue
             if self.tlog:
@@ -145,8 +152,8 @@ class AutopilotLink:
             self.close_conn()
 
     def heartbeat_if_due(self) -> None:
-        now = time.monotonic()
-        if self.conn is not None and now >= self._next_own_heartbeat:
+        now = self.clock.now()  # 1 Hz of the loop's clock: vehicle seconds against a sped-up SITL
+        if self.conn is not None and (now >= self._next_own_heartbeat or now < self._next_own_heartbeat - 2.0):
             self._next_own_heartbeat = now + 1.0
             self.send(self.mav.heartbeat_encode(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
                                                 mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
