@@ -84,6 +84,21 @@ class Runtime:
             return
         for msg in obj.decode(data):
             self.ap.handle(obj, msg)
+            self._route(obj, msg)
+
+    def _route(self, source, msg) -> None:
+        """MAVLink routing as ArduPilot does it: what other systems send that is not for us alone
+        (broadcasts such as a companion's HEARTBEAT and STATUSTEXT, or messages for another
+        system) is passed on to every other link, so ground stations see the companion."""
+        if msg.get_srcSystem() == self.ap.sysid and msg.get_srcComponent() == 1:
+            return
+        target = getattr(msg, "target_system", 0)
+        if target == self.ap.sysid:
+            return
+        frame = bytes(msg.get_msgbuf())
+        for link in self.ap.links:
+            if link is not source:
+                link.write(frame)
 
     def run(self, exit_after_wall_s: float | None = None) -> None:
         dt_wall = self.ap.vessel.dt_s / self.speedup

@@ -7,7 +7,9 @@ import yaml
 from companion.config import ConfigError
 from companion.config.vehicle import VEHICLE_DIR, load_vehicle
 
-ALL_VEHICLES = sorted(p.stem for p in VEHICLE_DIR.glob("*.yaml"))
+ALL_FILES = sorted(VEHICLE_DIR.glob("*.yaml"))
+ALL_VEHICLES = [p.stem for p in ALL_FILES if "model: first_order" not in p.read_text()]
+IDENTIFIED = [p for p in ALL_FILES if "model: first_order" in p.read_text()]
 
 
 def test_the_four_vehicles_exist():
@@ -21,6 +23,23 @@ def test_vehicle_loads_with_a_source_note_per_block(name):
     for block in (v.hull, v.rigid_body, v.added_mass, v.damping, v.battery):
         assert block.source.strip(), f"{name}: {type(block).__name__} lacks a source note"
     assert v.actuators
+
+
+@pytest.mark.parametrize("path", IDENTIFIED, ids=lambda p: p.stem)
+def test_identified_vehicle_files_load(path):
+    from companion.config.identified import load_identified
+    v = load_identified(path)
+    assert v.surge.pattern and v.surge.e_positive_per_gain > 0
+
+
+def test_identified_pattern_must_name_an_actuator(tmp_path):
+    from companion.config.identified import load_identified
+    text = IDENTIFIED[0].read_text().replace("actuator: bow", "actuator: stern")
+    bad = tmp_path / "ident.yaml"
+    bad.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_identified(bad)
+    assert info.value.key == "yaw.pattern[0].actuator" and "bow" in info.value.problem
 
 
 def _write(tmp_path, data):

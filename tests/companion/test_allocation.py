@@ -1,0 +1,60 @@
+"""Allocation against the vehicle geometry and the inverse thruster curves."""
+import math
+
+import numpy as np
+import pytest
+
+from companion.allocation import ForceAllocator, PatternAllocator, inverse_curve
+from companion.cli import load_vehicle_any
+from companion.config.vehicle import VEHICLE_DIR, load_vehicle
+from sitl.actuators import interp_scalar, thrust_table
+
+
+@pytest.mark.parametrize("volts", [12.0, 14.8, 18.0])
+def test_inverse_t200_curve_inverts_the_plants_forward_curve(volts):
+    a = load_vehicle("mu_asv").actuators[0]
+    inv, fwd = inverse_curve(a, volts), thrust_table(a, volts)
+    for thrust in (-inv.max_reverse_n + 0.1, -5.0, -0.2, 0.2, 3.0, 25.0, inv.max_forward_n - 0.1):
+        assert interp_scalar(inv.pwm(thrust), *fwd) == pytest.approx(thrust, rel=1e-6, abs=1e-6)
+    assert inv.pwm(0.0) == 1500.0
+    assert inv.pwm(0.01) >= 1536.0 and inv.pwm(-0.01) <= 1464.0  # the dead band is jumped
+
+
+def test_otter_skid_allocation_is_exact_and_reports_limits():
+    v = load_vehicle("otter")
+    alloc = ForceAllocator(v)
+    res, state = alloc.allocate((40.0, 0.0, 5.0, 0.0), ("X", "N"), 1.0, alloc.initial_state(), 0.02)
+    left, right = res.outputs
+    assert left + right == pytest.approx(40.0, rel=1e-6)
+    assert 0.395 * (left - right) == pytest.approx(5.0, rel=1e-6)
+    assert res.limits == {"X": 0, "Y": 0, "N": 0, "K": 0}
+    res, _ = alloc.allocate((500.0, 0.0, 0.0, 0.0), ("X", "N"), 1.0, state, 0.02)
+    assert res.limits["X"] == 1 and max(res.outputs) == pytest.approx(48.0)
+
+
+def test_mu_asv_slow_mains_serve_surge_and_the_bow_yaws():
+    v = load_vehicle("mu_asv")
+    alloc = ForceAllocator(v, response_time_s=2.0, sway_weight=0.05)
+    state = alloc.initial_state()
+    for _ in range(2000):  # 40 s: the modelled main thrust settles
+        res, state = alloc.allocate((10.0, 0.0, 3.0, 0.0), ("X", "N"), 0.0, state, 0.02)
+    port, stbd, bow = state
+    assert port == pytest.approx(stbd, abs=1e-6)          # no slow differential
+    assert port + stbd == pytest.approx(10.0, rel=1e-3)
+    assert 0.85 * bow == pytest.approx(3.0, rel=1e-3)
+
+
+def test_rudder_effectiveness_grows_with_speed():
+    v = load_vehicle("touristant")
+    alloc = ForceAllocator(v)
+    slow, _ = alloc.allocate((0.0, 0.0, 100.0, 0.0), ("X", "N"), 2.0, alloc.initial_state(), 0.02)
+    fast, _ = alloc.allocate((0.0, 0.0, 100.0, 0.0), ("X", "N"), 4.0, alloc.initial_state(), 0.02)
+    assert fast.outputs[1] == pytest.approx(slow.outputs[1] / 4.0, rel=1e-6)  # u|u|
+    assert slow.outputs[1] > 0  # positive moment: rudder angle positive (starboard turn)
+
+
+def test_pattern_allocator_for_identified_boats():
+    v = load_vehicle_any(str(VEHICLE_DIR / "mu_asv_identified.yaml"))
+    res = PatternAllocator(v).allocate({"surge": 0.25, "yaw": -2.0})
+    assert res.pwm_us == (1600.0, 1600.0, 1100.0)
+    assert res.limits == {"surge": 0, "yaw": -1}

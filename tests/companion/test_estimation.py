@@ -1,0 +1,47 @@
+"""The navigation estimate: Kalman filter between 5 Hz fixes, ages, body velocities."""
+import math
+
+import numpy as np
+import pytest
+
+from companion.estimation import AttitudeObservation, GpsObservation, NavEstimate, lat_lon_to_ned, update
+
+ORIGIN = (35.0, 139.8)
+
+
+def _fix(t, north, east, speed, course_deg, fix=3):
+    lat = ORIGIN[0] + math.degrees(north / 6378137.0)
+    lon = ORIGIN[1] + math.degrees(east / (6378137.0 * math.cos(math.radians(ORIGIN[0]))))
+    return GpsObservation(t, lat, lon, speed, course_deg, fix, 0.3)
+
+
+def test_filter_tracks_a_constant_velocity_through_noisy_fixes_at_loop_rate():
+    rng = np.random.default_rng(3)
+    est, errs = NavEstimate(), []
+    for k in range(1500):          # 30 s at 50 Hz, fixes at 5 Hz
+        t = k * 0.02
+        gps = []
+        if k % 10 == 0:
+            gps = [_fix(t, 1.5 * t + rng.normal(0, 0.3), 0.5 * t + rng.normal(0, 0.3),
+                        math.hypot(1.5, 0.5) + rng.normal(0, 0.05), math.degrees(math.atan2(0.5, 1.5)))]
+        att = [AttitudeObservation(t, 0.0, math.atan2(0.5, 1.5), 0.0, 0.0)]
+        est = update(est, t, gps, att, origin=ORIGIN)
+        if t > 10:
+            errs.append((est.x[2] - 1.5, est.x[3] - 0.5, est.north_m - 1.5 * t))
+    e = np.array(errs)
+    assert np.sqrt(np.mean(e[:, 0] ** 2)) < 0.05 and np.sqrt(np.mean(e[:, 1] ** 2)) < 0.05
+    assert np.sqrt(np.mean(e[:, 2] ** 2)) < 0.2      # better than one 0.3 m fix
+    assert est.surge_m_s == pytest.approx(math.hypot(1.5, 0.5), abs=0.05) and abs(est.sway_m_s) < 0.05
+
+
+def test_ages_and_lost_fix():
+    est = update(NavEstimate(), 1.0, [_fix(1.0, 0, 0, 0, 0)], [AttitudeObservation(1.0, 0, 0, 0, 0)], origin=ORIGIN)
+    assert est.position_age_s(1.5) == pytest.approx(0.5) and est.attitude_age_s(3.0) == pytest.approx(2.0)
+    assert NavEstimate().position_age_s(5.0) == math.inf
+    est = update(est, 2.0, [_fix(2.0, 5, 5, 0, 0, fix=1)], [], origin=ORIGIN)
+    assert est.gps_fix_type == 1 and est.position_stamp_s == 1.0  # a no-fix report does not refresh position
+
+
+def test_lat_lon_to_ned_round_trip():
+    n, e = lat_lon_to_ned(ORIGIN[0] + 0.001, ORIGIN[1] + 0.001, ORIGIN)
+    assert n == pytest.approx(111.32, abs=0.05) and e == pytest.approx(91.19, abs=0.05)
