@@ -20,9 +20,12 @@ from sitl.environment import EnvironmentConfig
 from sitl.vessel import Vessel
 
 
-def truth_estimate(x) -> NavEstimate:
+DEFAULT_HOME = (35.0, 139.8)  # the SITL's default home; waypoints in lat/lon are taken about it
+
+
+def truth_estimate(x, home=DEFAULT_HOME) -> NavEstimate:
     vn, ve = body_to_ned(x[SURGE], x[SWAY], x[HEADING])
-    return NavEstimate(origin=(0.0, 0.0), x=(x[NORTH], x[EAST], vn, ve), roll_rad=x[ROLL], heading_rad=x[HEADING],
+    return NavEstimate(origin=home, x=(x[NORTH], x[EAST], vn, ve), roll_rad=x[ROLL], heading_rad=x[HEADING],
                        roll_rate_rad_s=x[ROLL_RATE], yaw_rate_rad_s=x[YAW_RATE], position_stamp_s=0.0,
                        attitude_stamp_s=0.0, gps_fix_type=3)
 

@@ -2,7 +2,7 @@
 
 Rate SMC (first order, n = 1): for a rate x with model x_dot = f + b u,
     S = x - x_d,  sigma = S + k_i * integral(S)               (integral optional)
-    u = u_eq - K * B(sigma),  u_eq = (x_d_dot - f - k_i S) / b,  K = |eta / b| unless given
+    u = u_eq - K sign(b) B(sigma),  u_eq = (x_d_dot - f - k_i S) / b,  K = |eta / b| unless given
 This is seed 000 eq. (14) (surge, b = 1/(m - X_udot)) and eq. (26) (roll), seed 001
 eq. (30) (b = T_1 (1 - h)), eq. (32) (b = T_2 Y_d + T_3 N_d) and eq. (34) (b = T_4 Y_d + T_5 N_d).
 B is sat(sigma/phi) or sigma/(|sigma| + alpha) (seed 002 eq. (16)).
@@ -62,7 +62,9 @@ def rate_smc(x: float, x_d: float, f: float, b: float, gains: SmcGains, integral
     surface = s + ki * integral
     u_eq = (x_d_dot - f - ki * s) / b
     k = gains.k if gains.k is not None else abs(gains.eta / b)
-    u_sw = -k * boundary(surface, gains.phi, gains.boundary)
+    # sign(b): the papers write |eta/b| with b > 0; a negative input gain (seed 001's sway with
+    # Y_delta < 0 in our rudder convention) needs the push reversed to keep S S_dot < 0
+    u_sw = -k * (1.0 if b > 0 else -1.0) * boundary(surface, gains.phi, gains.boundary)
     if ki > 0:
         new_integral = _integrate(integral, s, dt, limit, b) if abs(s) <= gains.phi else integral
     else:
@@ -77,7 +79,7 @@ def position_smc(e: float, e_dot: float, f: float, b: float, g: PositionSmc, int
     sigma = g.s11 * e + g.s12 * e_dot + integral
     u_eq = -(g.s11 * e_dot + e + g.s12 * f) / (g.s12 * b)
     k = g.k if g.k is not None else abs(g.eta / (g.s12 * b))
-    u_sw = -k * boundary(sigma, g.alpha, "sigmoid")
+    u_sw = -k * (1.0 if b > 0 else -1.0) * boundary(sigma, g.alpha, "sigmoid")
     new_integral = _integrate(integral, e, dt, limit, b, g.integral_limit_m_s)
     return u_eq + u_sw, new_integral, SmcDiagnostics(e, sigma, u_eq, u_sw, k, new_integral)
 

@@ -101,6 +101,8 @@ class Companion:
         self.custom_mode = -1
         self.statustexts: list[str] = []
         self._last_status = 0.0
+        self._autopilot_lost = False
+        self.resyncs = 0
 
     # ----- connection -----------------------------------------------------------------------
     def _pump(self) -> list:
@@ -156,12 +158,26 @@ class Companion:
         missing = [n for n in names if n not in self.params]
         raise StartupError(f"the autopilot did not answer for parameters {', '.join(missing[:8])}")
 
-    def _request_streams(self) -> None:
+    def _send_stream_requests(self, wanted: dict[str, float]) -> None:
         mav, tgt = self.link.mav, self.link.target_system
-        wanted = dict(STREAMS_HZ, ATTITUDE=self.rate_hz)
         for name, hz in wanted.items():
             self.link.send(mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
                                                    MSG_IDS[name], 1e6 / hz, 0, 0, 0, 0, 0))
+
+    def _resync(self) -> None:
+        """The autopilot came back (rebooted, or the link returned): its stream rates and our
+        estimate of its time and position are gone; ask again and start the estimate afresh."""
+        self.resyncs += 1
+        self._send_stream_requests(dict(STREAMS_HZ, ATTITUDE=self.rate_hz))
+        self.nav = NavEstimate(origin=self.nav.origin)
+        self._gps.clear()
+        self._att.clear()
+        self._announce("autopilot back: streams requested again")
+
+    def _request_streams(self) -> None:
+        mav, tgt = self.link.mav, self.link.target_system
+        wanted = dict(STREAMS_HZ, ATTITUDE=self.rate_hz)
+        self._send_stream_requests(wanted)
         accepted = answered = 0
         deadline = time.monotonic() + 2.0
         while time.monotonic() < deadline and answered < len(wanted):
@@ -299,6 +315,13 @@ class Companion:
         now = self.clock.now()
         self.link.heartbeat_if_due()
         self._pump()
+        hb_age = self.link.heartbeat_age_s()
+        if hb_age > self.safety_params.heartbeat_timeout_s:
+            self._autopilot_lost = True
+        elif self._autopilot_lost and self.link.conn is not None:
+            self._autopilot_lost = False
+            self._resync()
+            now = self.clock.now()
         origin = self._home
         self.nav = update(self.nav, now, self._gps, self._att, EstimatorParams(), origin)
         self._gps.clear()
@@ -348,6 +371,9 @@ class Companion:
                     break
                 k += 1
                 deadline = start + k * self.period_s
+                if deadline - self.clock.now() > 1.0:  # the clock went back (autopilot reboot): re-anchor
+                    start, k = self.clock.now(), 0
+                    deadline = start
                 lateness = self.clock.now() - deadline
                 if lateness > self.period_s:
                     self.stats.overruns += 1

@@ -62,7 +62,11 @@ class AutopilotLink:
 
     def open(self) -> bool:
         try:
-            kw = {"source_system": self.sysid, "source_component": self.compid, "autoreconnect": True}
+            # one connect attempt, no pymavlink auto-reconnect: its retries sleep and would stall
+            # the control loop; this class reopens on its own schedule instead
+            kw = {"source_system": self.sysid, "source_component": self.compid}
+            if self.device.startswith("tcp:"):
+                kw["retries"] = 0
             if self.baud:
                 kw["baud"] = self.baud
             self.conn = mavutil.mavlink_connection(self.device, **kw)
@@ -99,11 +103,20 @@ class AutopilotLink:
     def heartbeat_age_s(self) -> float:
         return float("inf") if self.last_heartbeat_s is None else self.clock.now() - self.last_heartbeat_s
 
+    STREAM_SILENCE_REOPEN_S = 3.0
+
     def poll(self) -> list:
         """Every message waiting, non-blocking; reopens a lost device after a pause."""
         if self.conn is None:
             if time.monotonic() >= self._reopen_at:
                 self.open()
+            return []
+        stream = not self.device.startswith(("udp", "udpin", "udpout"))
+        if (stream and self.last_heartbeat_s is not None
+                and self.heartbeat_age_s() > self.STREAM_SILENCE_REOPEN_S * max(1.0, getattr(self.clock, "speedup", 1.0))):
+            log.warning("no heartbeat on %s for %.1f s: reopening", self.url, self.heartbeat_age_s())
+            self.close_conn()
+            self.last_heartbeat_s = None
             return []
         out = []
         chunks = []

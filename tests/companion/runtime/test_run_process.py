@@ -79,3 +79,56 @@ def test_sigterm_releases_the_overrides_and_logs_are_readable(tmp_path):
     from companion.plot import plot_log
     pngs = plot_log(tmp_path / "log" / "companion.csv", tmp_path / "plots")
     assert all(p.stat().st_size > 10_000 for p in pngs)
+
+
+def _free_port():
+    import socket
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def _wait_driving(port, timeout_s=30.0, arm=False):
+    w = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=250)
+    try:
+        w.wait_heartbeat(timeout=10)
+        if arm:
+            w.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
+        w.mav.command_long_send(1, 1, 511, 0, 36, 50_000, 0, 0, 0, 0, 0)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            m = w.recv_match(type="SERVO_OUTPUT_RAW", blocking=True, timeout=1)
+            if m is not None and m.servo1_raw > 1600:
+                return True
+        return False
+    finally:
+        w.close()
+
+
+def test_autopilot_killed_and_restarted_mid_mission(tmp_path):
+    """The companion notices, releases, waits, re-synchronises and drives again once re-armed."""
+    port = _free_port()
+    mission = tmp_path / "m.yaml"
+    mission.write_text("name: m\nsteps:\n  - {duration_s: 3000, surge_m_s: 1.5, heading_deg: 0}\n")
+    sitl = SitlProcess(vehicle="otter", speedup=5.0, endpoints=(f"tcpin:127.0.0.1:{port}",))
+    proc = subprocess.Popen(_args(port, tmp_path, "--arm", "--mission", str(mission), "--log-level", "info"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_driving(port)
+        sitl.proc.kill()
+        sitl.stop()
+        time.sleep(2.0)
+        sitl = SitlProcess(vehicle="otter", speedup=5.0, endpoints=(f"tcpin:127.0.0.1:{port}",))
+        assert _wait_driving(port, arm=True), "the companion did not drive the restarted autopilot"
+        assert proc.poll() is None
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=20)
+        sitl.stop()
+    # attitude goes stale (0.5 s) before the heartbeat times out (1.5 s): either may be first
+    assert "safety: stop: attitude stale" in err or "safety: stop: autopilot heartbeat lost" in err
+    assert err.index("overrides released") < err.index("autopilot back")
+    assert "autopilot back: streams requested again" in err
+    assert "resume: faults cleared" in err

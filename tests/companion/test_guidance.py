@@ -1,0 +1,47 @@
+"""Mission sequencing and line-of-sight waypoints, in the lockstep loop on the simulated boat."""
+import math
+
+import numpy as np
+import pytest
+
+from companion.config.controller import load_controller
+from companion.config.mission import parse_mission
+from companion.config.vehicle import load_vehicle
+from companion.estimation import NavEstimate
+from companion.guidance import MissionProgress, line_of_sight, mission_setpoint
+from sitl.closed_loop import run_closed_loop
+
+
+def _deg(north_m, east_m):
+    return 35.0 + math.degrees(north_m / 6378137.0), 139.8 + math.degrees(east_m / (6378137.0 * math.cos(math.radians(35.0))))
+
+
+def test_line_of_sight_points_back_to_the_leg():
+    heading, cross = line_of_sight(0.0, 5.0, (0.0, 0.0), (100.0, 0.0), lookahead_m=5.0)
+    assert cross == pytest.approx(5.0) and heading == pytest.approx(-math.pi / 4)
+
+
+def test_steps_follow_their_durations_and_capture_here():
+    m = parse_mission({"name": "m", "steps": [{"duration_s": 10, "surge_m_s": 1.0, "heading_deg": "here"},
+                                              {"duration_s": 5, "hold": "here", "heading_deg": 0}]}, "m")
+    nav = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 0.0, 0.0), heading_rad=0.7)
+    sp, p = mission_setpoint(m, MissionProgress(), nav, 100.0, 8.0, 3.0)
+    assert (sp.step_index, sp.surge_m_s, sp.heading_rad) == (0, 1.0, 0.7)
+    sp, p = mission_setpoint(m, p, nav, 110.0, 8.0, 3.0)
+    assert sp.step_index == 1 and (sp.hold_north_m, sp.hold_east_m) == (3.0, 4.0)
+    sp, p = mission_setpoint(m, p, nav, 115.0, 8.0, 3.0)
+    assert sp.neutral and p.done
+
+
+def test_waypoints_are_reached_in_order():
+    v = load_vehicle("otter")
+    wps = [(40.0, 0.0), (40.0, 40.0), (0.0, 40.0)]
+    mission = parse_mission({"name": "square", "steps": [
+        {"duration_s": 200, "speed_m_s": 1.5,
+         "waypoints": [dict(zip(("lat_deg", "lon_deg"), _deg(n, e))) for n, e in wps]}]}, "m")
+    ctrl = load_controller("touristant_surge_heading")
+    tr = run_closed_loop(v, v, ctrl, mission)
+    pos = tr.state[:, :2]
+    hits = [int(np.argmax(np.hypot(pos[:, 0] - n, pos[:, 1] - e) < 3.0)) for n, e in wps]
+    assert all(h > 0 for h in hits) and hits == sorted(hits)
+    assert tr.setpoints[-1].neutral  # after the last waypoint the step idles
