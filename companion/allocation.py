@@ -191,6 +191,11 @@ class ForceAllocator:
         pwm = tuple(self._pwm(i, v) for i, v in enumerate(u_list))
         return AllocationResult(pwm, limits, tuple(u_list), tuple(achieved.tolist())), new_state
 
+    def authority(self, surge_m_s: float) -> np.ndarray:
+        """Per DOF, the generalised force the actuators can give either way: full stick = this."""
+        b = np.abs(self._b(surge_m_s))
+        return b @ np.minimum(self.hi, -self.lo)
+
     def _pwm(self, i: int, value: float) -> float:
         kind = self.kinds[i]
         if kind == "thruster":

@@ -41,15 +41,29 @@ def _cmd_run(args) -> int:
     log_dir = Path(args.log) if args.log else None
     if log_dir:
         log_dir.mkdir(parents=True, exist_ok=True)
-    key = Path(args.signing_key).read_bytes().strip() if args.signing_key else None
+    from companion.config.signing import signing_key_from_file
+    key = signing_key_from_file(args.signing_key) if args.signing_key else None
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, compid=args.compid,
                          tlog=log_dir / "companion.tlog" if log_dir else None, signing_key=key)
     sp = SafetyParams(heartbeat_timeout_s=controller.safety.heartbeat_timeout_s,
                       attitude_max_age_s=controller.safety.attitude_max_age_s,
-                      position_max_age_s=controller.safety.position_max_age_s, resume=args.resume)
+                      position_max_age_s=controller.safety.position_max_age_s, resume=args.resume,
+                      resume_holdoff_s=controller.safety.resume_holdoff_s)
+    joystick = gcs = None
+    try:
+        if args.joystick:
+            from companion.config.joystick import load_joystick
+            joystick = load_joystick(args.joystick)
+    except ConfigError as exc:
+        print(f"companion: {exc}", file=sys.stderr)
+        return 2
+    if args.gcs:
+        from companion.runtime.link import GcsLink
+        gcs = GcsLink(args.gcs)
     try:
         app = Companion(link, clock, vehicle, controller, mission, output=args.output, rate_hz=args.rate,
-                        log_dir=log_dir, arm=args.arm, safety_params=sp, status_line=sys.stderr.isatty())
+                        log_dir=log_dir, arm=args.arm, safety_params=sp, status_line=sys.stderr.isatty(),
+                        joystick=joystick, gcs=gcs, pilot_channel=args.pilot_channel)
         install_signal_handlers(app)
         app.connect()
     except StartupError as exc:
@@ -101,7 +115,10 @@ def add_run_arguments(p) -> None:
     p.add_argument("--disarm-at-end", action="store_true")
     p.add_argument("--duration", type=float, help="stop after this many (clock) seconds")
     p.add_argument("--resume", choices=("auto", "hold"), default="auto", help="after a fault clears")
-    p.add_argument("--signing-key", help="file holding the MAVLink 2 signing secret")
+    p.add_argument("--signing-key", help="file holding the MAVLink 2 signing passphrase (key = its SHA-256)")
+    p.add_argument("--joystick", help="manual-override file or name in params/joystick")
+    p.add_argument("--gcs", help="ground-station endpoint the companion serves and routes, e.g. udpin:0.0.0.0:14550")
+    p.add_argument("--pilot-channel", type=int, help="RC channel whose switch (> 1700 us) means the pilot took over")
     p.add_argument("--log-level", default="warning")
 
 

@@ -30,6 +30,20 @@ class Pipeline:
                                             controller.station.lateral_weight)
         self.reset()
 
+    def manual(self, cmd, nav: NavEstimate, dt: float) -> tuple[float, ...]:
+        """The pilot's sticks through the same allocation and output path: full stick = the
+        actuators' full authority in that DOF (physical), or input gain 1 (identified)."""
+        if isinstance(self.allocator, PatternAllocator):
+            gains = {"surge": cmd.surge}
+            if self.allocator.vehicle.yaw is not None:
+                gains["yaw"] = cmd.yaw
+            return self.allocator.allocate(gains).pwm_us
+        a = self.allocator.authority(nav.surge_m_s)
+        tau = (cmd.surge * a[0], cmd.lateral * a[1], cmd.yaw * a[2], cmd.roll * a[3])
+        res, self.thrust_state = self.allocator.allocate(tau, ("X", "Y", "N", "K"), nav.surge_m_s,
+                                                         self.thrust_state, dt)
+        return res.pwm_us
+
     def neutral(self) -> tuple[float, ...]:
         return self.allocator.neutral()
 

@@ -36,11 +36,11 @@ class SafetyState:
 
 def assess(now_s: float, params: SafetyParams, heartbeat_age_s: float, attitude_age_s: float,
            position_age_s: float, needs_position: bool, armed: bool, mode_owned: bool,
-           gps_fix_ok: bool = True, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
+           gps_fix_ok: bool = True, extra: tuple[str, ...] = (), needs_attitude: bool = True) -> tuple[str, ...]:
     faults = []
     if not heartbeat_age_s <= params.heartbeat_timeout_s:
         faults.append(f"autopilot heartbeat lost ({_age(heartbeat_age_s)})")
-    if not attitude_age_s <= params.attitude_max_age_s:
+    if needs_attitude and not attitude_age_s <= params.attitude_max_age_s:
         faults.append(f"attitude stale ({_age(attitude_age_s)})")
     if needs_position and not position_age_s <= params.position_max_age_s:
         faults.append(f"position stale ({_age(position_age_s)})")
@@ -53,6 +53,26 @@ def assess(now_s: float, params: SafetyParams, heartbeat_age_s: float, attitude_
     return tuple(faults) + tuple(extra)
 
 
+PILOT = "pilot has taken over"
+
+
+def geofence_breach(north_m: float, east_m: float, radius_m: float,
+                    polygon_ne: tuple[tuple[float, float], ...] = ()) -> str | None:
+    """A circle about home (radius 0 = none) and/or a polygon of NED vertices."""
+    if radius_m > 0 and math.hypot(north_m, east_m) > radius_m:
+        return f"geofence breached ({math.hypot(north_m, east_m):.0f} m from home, limit {radius_m:g} m)"
+    if len(polygon_ne) >= 3:
+        inside = False
+        for (n1, e1), (n2, e2) in zip(polygon_ne, polygon_ne[1:] + polygon_ne[:1]):
+            if (e1 > east_m) != (e2 > east_m):
+                n_cross = n1 + (east_m - e1) * (n2 - n1) / (e2 - e1)
+                if north_m < n_cross:
+                    inside = not inside
+        if not inside:
+            return "geofence breached (outside the polygon)"
+    return None
+
+
 def _age(age_s: float) -> str:
     return "never seen" if math.isinf(age_s) else f"{age_s:.1f} s old"
 
@@ -60,6 +80,11 @@ def _age(age_s: float) -> str:
 def step(s: SafetyState, now_s: float, faults: tuple[str, ...], p: SafetyParams) -> tuple[str, SafetyState, list[str]]:
     """Returns (action, new state, announcements)."""
     events: list[str] = []
+    if any(f.startswith(PILOT) for f in faults) and s.state in ("active", "neutral"):
+        # the pilot's radio outranks everything: no neutral hold, let go at once
+        events.append("stop: " + "; ".join(faults))
+        events.append("overrides released")
+        return RELEASE, SafetyState("released", now_s, faults, None, p.resume == "hold"), events
     if faults:
         if s.state == "active":
             events.append("stop: " + "; ".join(faults))

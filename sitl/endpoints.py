@@ -12,6 +12,7 @@ import errno
 import logging
 import os
 import socket
+import time
 import tty
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -19,12 +20,24 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 log = logging.getLogger("sitl")
 
 
+# With signing on, ArduPilot still takes these unsigned (a radio's status, a GCS being seen).
+UNSIGNED_ALLOWED = {mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
+_link_ids = iter(range(1, 256))
+
+
 class Link:
     """One MAVLink channel: its own encoder (sequence numbers, sysid) and parser."""
 
-    def __init__(self, name: str):
+    def __init__(self, name: str, signing_key: bytes | None = None):
         self.name = name
+        self.signing_key = signing_key
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        if signing_key is not None:
+            self.mav.signing.secret_key = signing_key
+            self.mav.signing.sign_outgoing = True
+            self.mav.signing.link_id = next(_link_ids)
+            # signing timestamps count 10 us units since 2015-01-01; receivers refuse old ones
+            self.mav.signing.timestamp = int((time.time() - 1420070400) * 100000)
         self._new_parser()
         self.closed = False
         self.bytes_in = self.bad_frames = 0
@@ -32,6 +45,9 @@ class Link:
     def _new_parser(self) -> None:
         self._parser = mavlink.MAVLink(None)
         self._parser.robust_parsing = True
+        if self.signing_key is not None:  # unsigned or wrongly signed frames come out as BAD_DATA
+            self._parser.signing.secret_key = self.signing_key
+            self._parser.signing.allow_unsigned_callback = lambda mav, msg_id: msg_id in UNSIGNED_ALLOWED
 
     def decode(self, data: bytes) -> list:
         self.bytes_in += len(data)
@@ -59,8 +75,8 @@ class Link:
 
 
 class TcpLink(Link):
-    def __init__(self, conn: socket.socket, addr):
-        super().__init__(f"tcp {addr[0]}:{addr[1]}")
+    def __init__(self, conn: socket.socket, addr, signing_key: bytes | None = None):
+        super().__init__(f"tcp {addr[0]}:{addr[1]}", signing_key)
         self.sock = conn
         conn.setblocking(False)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -91,7 +107,8 @@ class TcpLink(Link):
 
 
 class TcpServer:
-    def __init__(self, host: str, port: int):
+    def __init__(self, host: str, port: int, signing_key: bytes | None = None):
+        self.signing_key = signing_key
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self.sock.bind((host, port))
@@ -108,7 +125,7 @@ class TcpServer:
             conn, addr = self.sock.accept()
         except (BlockingIOError, InterruptedError):
             return None
-        return TcpLink(conn, addr)
+        return TcpLink(conn, addr, self.signing_key)
 
     def close(self) -> None:
         self.sock.close()
@@ -117,8 +134,8 @@ class TcpServer:
 class UdpLink(Link):
     """udpout (fixed peer) or udpin (answers whoever spoke last)."""
 
-    def __init__(self, mode: str, host: str, port: int):
-        super().__init__(f"{mode} {host}:{port}")
+    def __init__(self, mode: str, host: str, port: int, signing_key: bytes | None = None):
+        super().__init__(f"{mode} {host}:{port}", signing_key)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
         if mode == "udpin":
@@ -162,12 +179,12 @@ class UdpLink(Link):
 
 
 class PtyLink(Link):
-    def __init__(self):
+    def __init__(self, signing_key: bytes | None = None):
         self.master, self._slave = os.openpty()
         tty.setraw(self._slave)  # no echo, no line discipline: a clean 8-bit serial line
         os.set_blocking(self.master, False)
         self.path = os.ttyname(self._slave)
-        super().__init__(f"pty {self.path}")
+        super().__init__(f"pty {self.path}", signing_key)
         self.describe = f"serial {self.path}"
 
     def fileno(self) -> int:
@@ -200,14 +217,14 @@ class PtyLink(Link):
                 pass
 
 
-def open_endpoint(url: str):
+def open_endpoint(url: str, signing_key: bytes | None = None):
     """A TcpServer or a Link, from ``tcpin:H:P``, ``udpout:H:P``, ``udpin:H:P`` or ``pty``."""
     if url in ("pty", "serial:pty"):
-        return PtyLink()
+        return PtyLink(signing_key)
     kind, _, rest = url.partition(":")
     host, _, port = rest.rpartition(":")
     if kind not in ("tcpin", "udpout", "udpin", "udp") or not host or not port.isdigit():
         raise ValueError(f"endpoint {url!r}: expected tcpin:HOST:PORT, udpout:HOST:PORT, udpin:HOST:PORT or pty")
     if kind == "tcpin":
-        return TcpServer(host, int(port))
-    return UdpLink("udpout" if kind in ("udpout", "udp") else "udpin", host, int(port))
+        return TcpServer(host, int(port), signing_key)
+    return UdpLink("udpout" if kind in ("udpout", "udp") else "udpin", host, int(port), signing_key)

@@ -153,8 +153,12 @@ def cmd_run(args) -> int:
         if not ok:
             print(f"sitl: --param {item!r}: unknown parameter or value out of range", file=sys.stderr)
             return 2
+    key = None
+    if args.signing_key:
+        from companion.config.signing import signing_key_from_file
+        key = signing_key_from_file(args.signing_key)
     try:
-        endpoints = [open_endpoint(url) for url in (args.mavlink or ["tcpin:127.0.0.1:5760"])]
+        endpoints = [open_endpoint(url, key) for url in (args.mavlink or ["tcpin:127.0.0.1:5760"])]
     except (ValueError, OSError) as exc:
         print(f"sitl: {exc}", file=sys.stderr)
         return 2
@@ -188,6 +192,8 @@ def add_run_parser(sub) -> None:
     p.add_argument("--current", metavar="SPEED_M_S,TO_DEG")
     p.add_argument("--home", default="35.0,139.8,0,0", metavar="LAT,LON,ALT,HEADING")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at boot")
+    p.add_argument("--signing-key", help="MAVLink 2 signing: a file with the passphrase (key = its SHA-256); "
+                                         "unsigned or wrongly signed commands and overrides are then refused")
     p.add_argument("--exit-after", type=float, metavar="WALL_S", help="stop by itself after this many wall seconds")
     p.add_argument("--log-level", default="warning")
     p.set_defaults(func=cmd_run)

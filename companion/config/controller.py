@@ -73,6 +73,8 @@ class SafetyLimits:
     attitude_max_age_s: float = number(0.02, 10.0, default=0.5)
     position_max_age_s: float = number(0.1, 30.0, default=1.5)
     overrun_periods: float = number(1.0, 100.0, default=3.0)
+    geofence_radius_m: float = number(0.0, 1e6, default=0.0, doc="circle about home; 0 = none")
+    resume_holdoff_s: float = number(0.0, 600.0, default=2.0)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -64,6 +64,10 @@ def _parse_value(f: dataclasses.Field, ftype: Any, value: Any, file: str, key: s
     origin = typing.get_origin(ftype)
     if dataclasses.is_dataclass(ftype):
         return parse_section(ftype, value, file, key)
+    if ftype is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(file, key, f"must be true or false, got {value!r}")
+        return value
     if origin is tuple:  # tuple[Section, ...]: a YAML list of mappings
         (item_type, _ellipsis) = typing.get_args(ftype)
         if not isinstance(value, list):
@@ -123,6 +127,11 @@ def parse_section(cls: type, data: Any, file: str | Path, prefix: str = "") -> A
             args = [a for a in typing.get_args(ftype) if a is not type(None)]
             if data[name] is None:
                 kwargs[name] = None
+                continue
+            if args == [bool]:
+                if not isinstance(data[name], bool):
+                    raise ConfigError(file, key, f"must be true or false, got {data[name]!r}")
+                kwargs[name] = data[name]
                 continue
             if set(args) == {float, str}:  # a number or a keyword; the section's checker validates it
                 value = data[name]

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from pymavlink import mavutil
 
-from companion import safety
+from companion import manual, safety
 from companion.config.controller import Controller
 from companion.config.identified import IdentifiedVehicle
 from companion.config.mission import Mission
@@ -36,6 +36,10 @@ STREAMS_HZ = {"GPS_RAW_INT": 5.0, "GLOBAL_POSITION_INT": 10.0, "SYS_STATUS": 1.0
               "SERVO_OUTPUT_RAW": 10.0, "SYSTEM_TIME": 2.0, "HOME_POSITION": 0.2}
 MSG_IDS = {"ATTITUDE": 30, "GPS_RAW_INT": 24, "GLOBAL_POSITION_INT": 33, "SYS_STATUS": 1, "RC_CHANNELS": 65,
            "SERVO_OUTPUT_RAW": 36, "SYSTEM_TIME": 2, "HOME_POSITION": 242}
+
+
+HEARTBEAT_STATE_MAX_AGE_S = 5.0  # the arming state and mode come only with HEARTBEAT
+TRANSFER_S = 2.0  # after MANUAL -> AUTO, outputs move at most the configured slew per tick for this long
 
 
 class StartupError(RuntimeError):
@@ -70,7 +74,8 @@ class LoopStats:
 class Companion:
     def __init__(self, link: AutopilotLink, clock, vehicle, controller: Controller, mission: Mission,
                  output: str = "rc-override", rate_hz: float | None = None, log_dir: Path | None = None,
-                 arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False):
+                 arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False,
+                 joystick=None, gcs=None, pilot_channel: int | None = None):
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
@@ -103,12 +108,36 @@ class Companion:
         self._last_status = 0.0
         self._autopilot_lost = False
         self.resyncs = 0
+        # manual override
+        self.joystick_cfg = joystick
+        self.sticks = None
+        self.mavlink_sticks = None
+        self.control_mode = "AUTO"
+        self._prev_buttons: frozenset[int] = frozenset()
+        self._stick_state = manual.StickState(connected=False)
+        self._transfer = False
+        self._transfer_until = 0.0
+        self._last_pwm: tuple[float, ...] | None = None
+        self.gcs = gcs
+        self.pilot_channels = [pilot_channel] if pilot_channel else []
+        self._rc: dict[int, int] = {}
+        self._overrun_fault = False
+        self._att_count = 0
+        self._stream_check_at: float | None = None
 
     # ----- connection -----------------------------------------------------------------------
     def _pump(self) -> list:
         msgs = self.link.poll()
         for m in msgs:
             self._observe(m)
+        if self.gcs is not None:
+            self.gcs.forward_to_gcs(msgs)
+            for g in self.gcs.poll():
+                if g.get_type() == "MANUAL_CONTROL":
+                    if self.mavlink_sticks is not None:
+                        self.mavlink_sticks.observe(g)
+                    continue  # the companion is the one who drives: do not pass sticks on
+                self.link.write_raw(bytes(g.get_msgbuf()))
         return msgs
 
     def _observe(self, m) -> None:
@@ -119,6 +148,7 @@ class Companion:
             now = self.clock.now()
         if t == "ATTITUDE":
             self._att.append(AttitudeObservation(now, m.roll, m.yaw, m.rollspeed, m.yawspeed))
+            self._att_count += 1
         elif t == "GPS_RAW_INT":
             self._gps.append(GpsObservation(now, m.lat * 1e-7, m.lon * 1e-7, m.vel / 100.0, m.cog / 100.0,
                                             m.fix_type, max(0.1, m.eph / 100.0) if m.eph != 65535 else 1.0))
@@ -131,6 +161,8 @@ class Companion:
             self.params[m.param_id] = float(m.param_value)
         elif t == "STATUSTEXT":
             self.statustexts.append(m.text)
+        elif t == "RC_CHANNELS":
+            self._rc = {i: getattr(m, f"chan{i}_raw") for i in range(1, 19)}
 
     def _wait(self, predicate, timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
@@ -163,6 +195,18 @@ class Companion:
         for name, hz in wanted.items():
             self.link.send(mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
                                                    MSG_IDS[name], 1e6 / hz, 0, 0, 0, 0, 0))
+
+    def _watch_streams(self, now: float) -> None:
+        """A lost SET_MESSAGE_INTERVAL on a lossy radio, or an autopilot that reset its rates:
+        if ATTITUDE comes at less than half the loop rate over 2 s, ask again."""
+        if self._stream_check_at is None:
+            self._stream_check_at, self._att_count = now + 2.0, 0
+            return
+        if now >= self._stream_check_at:
+            if self._att_count < 0.5 * self.rate_hz * 2.0 and self.link.conn is not None:
+                log.info("ATTITUDE at %.1f Hz: requesting streams again", self._att_count / 2.0)
+                self._send_stream_requests(dict(STREAMS_HZ, ATTITUDE=self.rate_hz))
+            self._stream_check_at, self._att_count = now + 2.0, 0
 
     def _resync(self) -> None:
         """The autopilot came back (rebooted, or the link returned): its stream rates and our
@@ -205,7 +249,11 @@ class Companion:
         names = ["SYSID_MYGCS", "RC_OVERRIDE_TIME", "RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE"]
         names += [f"SERVO{i}_{k}" for i in range(1, n + 1) for k in ("FUNCTION", "MIN", "MAX", "TRIM", "REVERSED")]
         names += [f"RC{c}_{k}" for c in range(1, 9) for k in ("MIN", "MAX", "TRIM", "DZ")]
+        names += [f"RC{c}_OPTION" for c in range(1, 17)]
         self._read_params(names)
+        # ArduPilot's own override-disable switch (RCx_OPTION 46) is a pilot takeover switch too
+        self.pilot_channels += [c for c in range(1, 17) if int(self.params.get(f"RC{c}_OPTION", 0)) == 46]
+        self._open_sticks()
         problems = self.preflight_problems()
         if problems:
             raise StartupError("; ".join(problems))
@@ -218,6 +266,21 @@ class Companion:
                    "attitude and GPS telemetry")
         if self.arm:
             self._arm()
+
+    def _open_sticks(self) -> None:
+        cfg = self.joystick_cfg
+        if cfg is None:
+            return
+        from companion.runtime.joystick import LinuxJoystick, MavlinkManualControl, PygameJoystick
+        if cfg.source == "linux":
+            self.sticks = LinuxJoystick(cfg.device, self.clock)
+        elif cfg.source == "pygame":
+            self.sticks = PygameJoystick(self.clock)
+        else:
+            if self.gcs is None:
+                raise StartupError("joystick source 'mavlink' needs a ground-station endpoint (--gcs URL)")
+            self.mavlink_sticks = MavlinkManualControl(self.clock, cfg.trusted_sysids)
+            self.sticks = self.mavlink_sticks
 
     def preflight_problems(self) -> list[str]:
         """Why ArduPilot would silently drop what we send (REFERENCE.md section 1)."""
@@ -276,9 +339,9 @@ class Companion:
         if self.log_dir is None:
             return
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        f = open(self.log_dir / "companion.csv", "w", newline="")
+        f = open(self.log_dir / "companion.csv", "w", newline="", buffering=1)  # line-buffered: readable live
         diag_cols = [f"{l}_{k}" for l in LOOPS for k in ("s", "sigma", "eq", "sw", "sp")] + ["heading_sp"]
-        self._csv_cols = (["t_s", "step", "safety", "armed", "mode", "north_m", "east_m", "heading_rad", "roll_rad",
+        self._csv_cols = (["t_s", "wall_s", "control", "step", "safety", "armed", "mode", "north_m", "east_m", "heading_rad", "roll_rad",
                            "surge_m_s", "sway_m_s", "yaw_rate_rad_s", "roll_rate_rad_s", "sp_surge_m_s",
                            "sp_heading_rad", "sp_roll_rate_rad_s", "sp_hold_north_m", "sp_hold_east_m",
                            "attitude_age_s", "position_age_s", "heartbeat_age_s"]
@@ -291,7 +354,8 @@ class Companion:
         if self._csv is None:
             return
         nav = self.nav
-        row = {"t_s": now, "step": sp.step_name if sp else "", "safety": self.safety_state.state,
+        row = {"t_s": now, "wall_s": time.time(), "control": self.control_mode,
+               "step": sp.step_name if sp else "", "safety": self.safety_state.state,
                "armed": int(self.armed), "mode": self.custom_mode, "north_m": nav.north_m, "east_m": nav.east_m,
                "heading_rad": nav.heading_rad, "roll_rad": nav.roll_rad, "surge_m_s": nav.surge_m_s,
                "sway_m_s": nav.sway_m_s, "yaw_rate_rad_s": nav.yaw_rate_rad_s, "roll_rate_rad_s": nav.roll_rate_rad_s,
@@ -303,12 +367,72 @@ class Companion:
         row.update(diag)
         for a, p in zip(self.vehicle.actuators, pwm or ()):
             row[f"pwm_{a.name}"] = p
-        self._csv.writerow(["" if row.get(c) is None else (f"{row[c]:.6g}" if isinstance(row[c], float) else row[c])
-                            for c in self._csv_cols])
+        self._csv.writerow(["" if row.get(c) is None else (
+            (f"{row[c]:.6f}" if c == "wall_s" else f"{row[c]:.6g}") if isinstance(row[c], float) else row[c])
+            for c in self._csv_cols])
 
     def _send(self, msgs) -> None:
         for m in msgs:
             self.link.send(m)
+
+    def _manual_inputs(self, now: float) -> tuple[str, ...]:
+        """Read the sticks, act on buttons; return the faults that manual driving has."""
+        cfg = self.joystick_cfg
+        if self.sticks is None:
+            return ()
+        st = self.sticks.poll()
+        self._stick_state = st
+        ev = manual.button_events(cfg, self._prev_buttons, st.buttons, st.pressed)
+        self._prev_buttons = st.buttons
+        if ev.toggle_mode:
+            self._switch_mode("MANUAL" if self.control_mode == "AUTO" else "AUTO")
+        if (ev.arm or ev.disarm) and self.link.conn is not None:
+            self.link.send(self.link.mav.command_long_encode(self.link.target_system, 1,
+                                                             mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                                             1 if ev.arm else 0, 0, 0, 0, 0, 0, 0))
+        if self.control_mode != "MANUAL":
+            return ()
+        if not manual.stick_fresh(cfg, st, now):
+            return ("joystick lost",)
+        if not manual.deadman_held(cfg, st):
+            return ("dead-man button released",)
+        return ()
+
+    def _switch_mode(self, mode: str) -> None:
+        if mode == self.control_mode:
+            return
+        self.control_mode = mode
+        if mode == "AUTO":  # bumpless: loops start from the current state, outputs slew from the sticks'
+            self.pipeline.reset_controllers()
+            self._transfer = self._last_pwm is not None
+            self._transfer_until = self.clock.now() + TRANSFER_S
+        self._announce(f"{mode}" + (": pilot's sticks" if mode == "MANUAL" else ": controllers from the current state"))
+
+    def _slew(self, pwm: tuple[float, ...]) -> tuple[float, ...]:
+        if not self._transfer or self._last_pwm is None:
+            return pwm
+        step = self.joystick_cfg.transfer_slew_us_per_tick if self.joystick_cfg else 10.0
+        out = tuple(p0 + max(-step, min(step, p - p0)) for p0, p in zip(self._last_pwm, pwm))
+        if self.clock.now() >= self._transfer_until and all(abs(a - b) < 1e-6 for a, b in zip(out, pwm)):
+            self._transfer = False
+        return out
+
+    def _extra_faults(self) -> tuple[str, ...]:
+        faults = []
+        if self.link.last_beat_s is not None and self.link.beat_age_s() > HEARTBEAT_STATE_MAX_AGE_S:
+            faults.append(f"autopilot mode and arming unknown (no HEARTBEAT for {self.link.beat_age_s():.1f} s)")
+        for ch in self.pilot_channels:
+            if self._rc.get(ch, 0) > 1700:
+                faults.append(f"{safety.PILOT} (RC{ch} {self._rc[ch]} us)")
+        radius = self.cfg.safety.geofence_radius_m
+        if radius > 0 and self.nav.position_stamp_s is not None:
+            breach = safety.geofence_breach(self.nav.north_m, self.nav.east_m, radius)
+            if breach:
+                faults.append(breach)
+        if self._overrun_fault:
+            faults.append("tick overrun longer than three periods")
+            self._overrun_fault = False
+        return tuple(faults)
 
     def tick(self) -> bool:
         """One control period; False when the mission is over."""
@@ -322,22 +446,31 @@ class Companion:
             self._autopilot_lost = False
             self._resync()
             now = self.clock.now()
+        self._watch_streams(now)
         origin = self._home
         self.nav = update(self.nav, now, self._gps, self._att, EstimatorParams(), origin)
         self._gps.clear()
         self._att.clear()
+        manual_faults = self._manual_inputs(now)
+        auto = self.control_mode == "AUTO"
         faults = safety.assess(now, self.safety_params, self.link.heartbeat_age_s(), self.nav.attitude_age_s(now),
-                               self.nav.position_age_s(now), self.needs_position(), self.armed,
-                               self.custom_mode == self.manual_mode(), self.nav.gps_fix_type >= 3)
+                               self.nav.position_age_s(now), auto and self.needs_position(), self.armed,
+                               self.custom_mode == self.manual_mode(), self.nav.gps_fix_type >= 3 or not auto,
+                               extra=manual_faults + self._extra_faults(), needs_attitude=auto)
         action, self.safety_state, events = safety.step(self.safety_state, now, faults, self.safety_params)
         for e in events:
             self._announce(e)
         sp, pwm, diag = None, None, {}
         mav, tgt = (self.link.mav, self.link.target_system) if self.link.conn is not None else (None, 1)
         if action == safety.COMMAND:
-            sp, pwm, diag = self.pipeline.tick(self.nav, now, self.period_s)
-            if self.pipeline.progress.done:
-                return False
+            if auto:
+                sp, pwm, diag = self.pipeline.tick(self.nav, now, self.period_s)
+                if self.pipeline.progress.done:
+                    return False
+                pwm = self._slew(pwm)
+            else:
+                pwm = self.pipeline.manual(manual.command(self.joystick_cfg, self._stick_state), self.nav,
+                                           self.period_s)
             if mav is not None:
                 self._send(self.backend.messages(mav, tgt, pwm))
         elif action == safety.NEUTRAL and mav is not None:
@@ -346,6 +479,8 @@ class Companion:
         elif action == safety.RELEASE and mav is not None:
             self._send(self.backend.release(mav, tgt))
             self.pipeline.reset_controllers()
+        if pwm is not None:
+            self._last_pwm = tuple(pwm)
         self._last = (now, sp, pwm, diag)
         return True
 
@@ -377,6 +512,8 @@ class Companion:
                 lateness = self.clock.now() - deadline
                 if lateness > self.period_s:
                     self.stats.overruns += 1
+                    if lateness > self.cfg.safety.overrun_periods * self.period_s:
+                        self._overrun_fault = True  # the loop was away: stop, release, resume as configured
                     if lateness > 3 * self.period_s:  # skip the missed ticks instead of bursting
                         k = int((self.clock.now() - start) / self.period_s) + 1
                         deadline = start + k * self.period_s

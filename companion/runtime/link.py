@@ -55,7 +55,8 @@ class AutopilotLink:
         self.signing_key = signing_key
         self.conn = None
         self.target_system = 1
-        self.last_heartbeat_s: float | None = None   # companion clock
+        self.last_heartbeat_s: float | None = None   # companion clock: last frame from the autopilot
+        self.last_beat_s: float | None = None        # last HEARTBEAT itself (mode, armed)
         self.last_heartbeat = None
         self._next_own_heartbeat = 0.0
         self._reopen_at = 0.0
@@ -100,6 +101,9 @@ class AutopilotLink:
         if self.tlog:
             self.tlog.close()
 
+    def beat_age_s(self) -> float:
+        return float("inf") if self.last_beat_s is None else self.clock.now() - self.last_beat_s
+
     def heartbeat_age_s(self) -> float:
         return float("inf") if self.last_heartbeat_s is None else self.clock.now() - self.last_heartbeat_s
 
@@ -142,8 +146,13 @@ class AutopilotLink:
             if (msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1
                     and msg.type not in (mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER)):
                 self.target_system = msg.get_srcSystem()
-                self.last_heartbeat_s = self.clock.now()
+                self.last_heartbeat_s = self.last_beat_s = self.clock.now()
                 self.last_heartbeat = msg
+            elif (self.last_heartbeat is not None and msg.get_srcSystem() == self.target_system
+                  and msg.get_srcComponent() == 1):
+                # any frame from the autopilot proves it alive: one lost 1 Hz heartbeat on a lossy
+                # radio must not stop the boat; its HEARTBEAT's own age is checked separately
+                self.last_heartbeat_s = self.clock.now()
             out.append(msg)
         return out
 
@@ -164,6 +173,14 @@ class AutopilotLink:
             log.warning("send on %s failed: %s", self.url, exc)
             self.close_conn()
 
+    def write_raw(self, frame: bytes) -> None:
+        """Pass on a frame from the ground station unchanged (routing, as BlueOS does)."""
+        if self.conn is not None:
+            try:
+                self.conn.write(frame)
+            except OSError:
+                self.close_conn()
+
     def heartbeat_if_due(self) -> None:
         now = self.clock.now()  # 1 Hz of the loop's clock: vehicle seconds against a sped-up SITL
         if self.conn is not None and (now >= self._next_own_heartbeat or now < self._next_own_heartbeat - 2.0):
@@ -175,3 +192,41 @@ class AutopilotLink:
     def statustext(self, text: str, severity: int = mavutil.mavlink.MAV_SEVERITY_WARNING) -> None:
         if self.conn is not None:
             self.send(self.mav.statustext_encode(severity, text.encode()[:50]))
+
+
+class GcsLink:
+    """The ground station's endpoint on the companion (e.g. ``udpin:0.0.0.0:14550`` over the boat's
+    Wi-Fi): everything from the autopilot is passed to it, everything from it to the autopilot,
+    except MANUAL_CONTROL, which the companion turns into its own commands."""
+
+    def __init__(self, url: str):
+        device, baud = pymavlink_url(url)
+        kw = {"source_system": 255, "source_component": MAV_COMP_ID_ONBOARD_COMPUTER}
+        if baud:
+            kw["baud"] = baud
+        self.conn = mavutil.mavlink_connection(device, **kw)
+        self.conn.mav.robust_parsing = True
+
+    def poll(self) -> list:
+        chunks = []
+        try:
+            for _ in range(64):
+                data = self.conn.recv(65536)
+                if not data:
+                    break
+                chunks.append(bytes(data))
+            msgs = self.conn.mav.parse_buffer(b"".join(chunks)) or [] if chunks else []
+        except Exception as exc:  # a ground station's bad bytes never stop the loop
+            log.warning("gcs link: %r", exc)
+            return []
+        return [m for m in msgs if m.get_type() != "BAD_DATA"]
+
+    def forward_to_gcs(self, msgs: list) -> None:
+        for m in msgs:
+            try:
+                self.conn.write(bytes(m.get_msgbuf()))
+            except OSError:
+                pass
+
+    def close(self) -> None:
+        self.conn.close()

@@ -148,6 +148,8 @@ class Autopilot:
         now = self.now_s
         p = self.params
         self.rc.receiver_present = p["SIM_RC_FAIL"] == 0
+        for ch in range(5, 9):
+            self.rc.receiver[ch - 1] = int(p[f"SIM_RC{ch}"])
         if self.rc.receiver_present:
             self.rc.receiver_frame(now)
         self.rc.expire(now, p["RC_OVERRIDE_TIME"])

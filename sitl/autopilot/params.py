@@ -118,5 +118,7 @@ def default_params(vehicle: Vehicle, profile: Profile) -> ParamTable:
     t.add("SIM_ATT_NOISE", 0.2, REAL32, 0.0, 10.0)   # deg, 1 sigma
     t.add("SIM_GYR_NOISE", 0.3, REAL32, 0.0, 30.0)   # deg/s, 1 sigma
     t.add("SIM_GYR_BIAS_Z", 0.0, REAL32, -10.0, 10.0)  # deg/s
-    t.add("SIM_RC_FAIL", 0, INT8, 0, 2)   # 0 receiver on, 1 no pulses, 2 neutral pulses
+    t.add("SIM_RC_FAIL", 0, INT8, 0, 1)   # 0 receiver on, 1 no pulses
+    for ch in range(5, 9):  # the simulated transmitter's switches (e.g. a pilot takeover switch)
+        t.add(f"SIM_RC{ch}", 1500, INT16, 900, 2100)
     return t

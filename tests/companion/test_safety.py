@@ -48,3 +48,17 @@ def test_assess_lists_every_fault():
                       "position stale (2.0 s old)", "GPS fix lost", "autopilot mode not ours")
     assert assess(0.0, P, 0.1, 0.02, 5.0, needs_position=False, armed=True, mode_owned=True) == ()
     assert assess(0.0, P, 0.1, 0.02, 0.1, False, armed=False, mode_owned=True) == ("autopilot disarmed",)
+
+
+def test_pilot_takeover_releases_at_once():
+    s = SafetyState("active")
+    a, s, ev = step(s, 1.0, (safety.PILOT + " (RC6 2000 us)",), P)
+    assert a == RELEASE and s.state == "released" and ev[-1] == "overrides released"
+
+
+def test_geofence_circle_and_polygon():
+    assert safety.geofence_breach(30.0, 40.0, 60.0) is None
+    assert "50 m from home" in safety.geofence_breach(30.0, 40.0, 45.0)
+    square = ((-10.0, -10.0), (-10.0, 10.0), (10.0, 10.0), (10.0, -10.0))
+    assert safety.geofence_breach(0.0, 0.0, 0.0, square) is None
+    assert safety.geofence_breach(0.0, 12.0, 0.0, square) == "geofence breached (outside the polygon)"
