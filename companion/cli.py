@@ -49,6 +49,13 @@ def _cmd_run(args) -> int:
                       attitude_max_age_s=controller.safety.attitude_max_age_s,
                       position_max_age_s=controller.safety.position_max_age_s, resume=args.resume,
                       resume_holdoff_s=controller.safety.resume_holdoff_s)
+    if args.overrun_periods is not None:
+        import dataclasses
+        if not 1.0 <= args.overrun_periods <= 100.0:
+            print("companion: --overrun-periods: allowed 1 .. 100", file=sys.stderr)
+            return 2
+        controller = dataclasses.replace(controller, safety=dataclasses.replace(
+            controller.safety, overrun_periods=args.overrun_periods))
     joystick = gcs = None
     try:
         if args.joystick:
@@ -118,6 +125,8 @@ def add_run_arguments(p) -> None:
     p.add_argument("--signing-key", help="file holding the MAVLink 2 signing passphrase (key = its SHA-256)")
     p.add_argument("--joystick", help="manual-override file or name in params/joystick")
     p.add_argument("--gcs", help="ground-station endpoint the companion serves and routes, e.g. udpin:0.0.0.0:14550")
+    p.add_argument("--overrun-periods", type=float,
+                   help="a tick later than this many periods releases and resumes (default: the controller file's)")
     p.add_argument("--pilot-channel", type=int, help="RC channel whose switch (> 1700 us) means the pilot took over")
     p.add_argument("--log-level", default="warning")
 

@@ -86,7 +86,10 @@ def run_mission(tmp_path: Path, *, plant: str, model: str, controller: str, step
         proc = subprocess.run([sys.executable, "-m", "companion.cli", "run", "--connect", url, "--vehicle", model,
                                "--controller", controller, "--mission", str(mission), "--clock", "vehicle",
                                "--speedup", str(speedup), "--arm", "--log", str(tmp_path / "log"),
-                               "--output", output, *extra],
+                               "--output", output,
+                               # at 10x, 3 periods are 6 ms of wall time: this shared machine's scheduler
+                               # hiccups would trip the overrun failsafe; these tests measure control
+                               "--overrun-periods", "25", *extra],
                               capture_output=True, text=True, timeout=60 + 3 * total / speedup)
         time.sleep(0.2)
         obs.stop_flag = True
