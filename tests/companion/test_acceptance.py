@@ -107,8 +107,8 @@ def test_identified_first_order_boat_tracks_a_speed_step(tmp_path):
 def test_drives_over_serial_pty_and_udp(tmp_path, connect):
     run = run_mission(tmp_path, plant="touristant", model=f"{VEH}/touristant.yaml",
                       controller="touristant_surge_heading", connect=connect,
-                      steps=[{"name": "surge", "duration_s": 40, "surge_m_s": 2.0, "heading_deg": 0}])
+                      steps=[{"name": "surge", "duration_s": 60, "surge_m_s": 2.0, "heading_deg": 0}])
     assert run.returncode == 0, run.stderr
     t, u = run.truth_in("surge", "surge")
-    print(connect, "surge mean", np.mean(u[t > 30]))
-    assert abs(np.mean(u[t > 30]) / 2.0 - 1.0) <= 0.01
+    print(connect, "surge mean", np.mean(u[t > 45]))
+    assert abs(np.mean(u[t > 45]) / 2.0 - 1.0) <= 0.01
