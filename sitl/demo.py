@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from companion.config.vehicle import load_vehicle
-from companion.frames import SURGE, EAST, NORTH
+from companion.frames import EAST, NORTH
 from sitl.environment import EnvironmentConfig
 from sitl.step_response import step_tests, summarize
 from sitl.vessel import Vessel

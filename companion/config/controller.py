@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from companion.config.schema import ConfigError, choice, load_yaml_file, number, parse_section, text
+from companion.config.schema import (ConfigError, choice, load_yaml_file, number, parse_section,
+                                     resolve_param_file, text)
 
 PROFILES = ("surge-heading", "surge-roll", "station-keeping", "waypoints")
 BOUNDARY = ("sat", "sigmoid")
@@ -97,9 +98,7 @@ CONTROLLER_DIR = Path(__file__).resolve().parents[2] / "params" / "controllers"
 
 
 def load_controller(name_or_path: str | Path) -> Controller:
-    p = Path(name_or_path)
-    if not (p.suffix in (".yaml", ".yml") or p.exists()):
-        p = CONTROLLER_DIR / f"{name_or_path}.yaml"
+    p = resolve_param_file(name_or_path, CONTROLLER_DIR)
     return parse_section(Controller, load_yaml_file(p), p)
 
 

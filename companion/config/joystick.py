@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from companion.config.schema import choice, integer, load_yaml_file, number, parse_section, text
+from companion.config.schema import choice, integer, load_yaml_file, number, parse_section, resolve_param_file, text
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,7 +50,5 @@ JOYSTICK_DIR = Path(__file__).resolve().parents[2] / "params" / "joystick"
 
 
 def load_joystick(name_or_path: str | Path) -> JoystickConfig:
-    p = Path(name_or_path)
-    if not (p.suffix in (".yaml", ".yml") or p.exists()):
-        p = JOYSTICK_DIR / f"{name_or_path}.yaml"
+    p = resolve_param_file(name_or_path, JOYSTICK_DIR)
     return parse_section(JoystickConfig, load_yaml_file(p), p)

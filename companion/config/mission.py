@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from companion.config.schema import ConfigError, load_yaml_file, number, parse_section, text
+from companion.config.schema import ConfigError, load_yaml_file, number, parse_section, resolve_param_file, text
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -62,7 +62,5 @@ MISSION_DIR = Path(__file__).resolve().parents[2] / "params" / "missions"
 
 
 def load_mission(name_or_path: str | Path) -> Mission:
-    p = Path(name_or_path)
-    if not (p.suffix in (".yaml", ".yml") or p.exists()):
-        p = MISSION_DIR / f"{name_or_path}.yaml"
+    p = resolve_param_file(name_or_path, MISSION_DIR)
     return parse_mission(load_yaml_file(p), p)

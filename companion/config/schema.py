@@ -42,6 +42,14 @@ def text(doc: str = "", **kw) -> dataclasses.Field:
     return dataclasses.field(metadata={"kind": "text", "doc": doc}, **kw)
 
 
+def resolve_param_file(name_or_path: str | Path, directory: Path) -> Path:
+    """A file given by name (``mu_asv``) means ``<directory>/mu_asv.yaml``; a path is itself."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    return directory / f"{name_or_path}.yaml"
+
+
 def load_yaml_file(path: str | Path) -> dict:
     path = Path(path)
     try:

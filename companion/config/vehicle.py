@@ -11,7 +11,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from companion.config.schema import ConfigError, choice, integer, load_yaml_file, number, parse_section, text
+from companion.config.schema import (ConfigError, choice, integer, load_yaml_file, number, parse_section,
+                                     resolve_param_file, text)
 
 INF = math.inf
 DOF_NAMES = ("surge", "sway", "yaw", "roll")
@@ -202,10 +203,7 @@ VEHICLE_DIR = Path(__file__).resolve().parents[2] / "params" / "vehicles"
 
 def vehicle_path(name_or_path: str | Path) -> Path:
     """A vehicle given by name (``mu_asv``) resolves to ``params/vehicles/mu_asv.yaml``."""
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return p
-    return VEHICLE_DIR / f"{name_or_path}.yaml"
+    return resolve_param_file(name_or_path, VEHICLE_DIR)
 
 
 def load_vehicle(name_or_path: str | Path) -> Vehicle:

@@ -21,7 +21,6 @@ from pymavlink import mavutil
 
 from companion import manual, safety
 from companion.config.controller import Controller
-from companion.config.identified import IdentifiedVehicle
 from companion.config.mission import Mission
 from companion.estimation import AttitudeObservation, EstimatorParams, GpsObservation, NavEstimate, update
 from companion.pipeline import Pipeline

@@ -121,7 +121,7 @@ class Autopilot:
             fails.append("PreArm: RC not found")
         volt = self.battery_voltage()
         if self.params["BATT_ARM_VOLT"] > 0 and volt < self.params["BATT_ARM_VOLT"]:
-            fails.append(f"PreArm: Battery 1 below minimum arming voltage")
+            fails.append("PreArm: Battery 1 below minimum arming voltage")
         return fails
 
     def arm(self, force: bool) -> int:

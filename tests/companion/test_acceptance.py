@@ -1,6 +1,5 @@
 """Issue acceptance: the companion process drives the SITL process over real links; the truth
 comes from the SITL on a second connection.  Numbers are the issue's."""
-import dataclasses
 import math
 
 import numpy as np

@@ -1,7 +1,4 @@
 """Allocation against the vehicle geometry and the inverse thruster curves."""
-import math
-
-import numpy as np
 import pytest
 
 from companion.allocation import ForceAllocator, PatternAllocator, inverse_curve

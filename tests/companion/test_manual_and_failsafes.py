@@ -7,7 +7,6 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ from pymavlink import mavutil
 
 from companion.config.vehicle import VEHICLE_DIR
 from companion.plot import read_log
-from tests.companion.acceptance import Observer, run_mission
+from tests.companion.acceptance import Observer
 from tests.companion.udp_proxy import UdpProxy
 from tests.sitl.sitl_process import SitlProcess
 

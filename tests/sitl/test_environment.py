@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from companion.config.vehicle import load_vehicle
-from companion.frames import EAST, HEADING, NORTH, SURGE, SWAY, RHO_AIR_KG_M3
+from companion.frames import EAST, HEADING, SURGE, SWAY, RHO_AIR_KG_M3
 from sitl.environment import EnvironmentConfig, realize
 from sitl.hull import hull_coefficients, wind_force
 from sitl.vessel import Vessel

@@ -66,7 +66,7 @@ def test_batch_virtual_inputs_equal_single():
         xp, d1, d2 = 800.0 * np.sin(k / 90), 0.3 * np.cos(k / 70), 0.2 * np.sin(k / 50)
         b = batch.step_virtual([xp, xp], [d1, d1], [d2, d2])
         for i, s in enumerate(singles):
-            x = s.step_virtual(xp, d1, d2)
+            s.step_virtual(xp, d1, d2)
     for i, s in enumerate(singles):
         assert np.max(np.abs(np.array(s.state) - b[:, i])) <= 1e-9
 

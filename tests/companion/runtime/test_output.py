@@ -4,7 +4,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from companion.runtime.output import (AutopilotParams, ManualControlBackend, OutputConfigError,
                                       RcOverrideBackend, RcPassthroughBackend, ServoBackend)
-from tests.sitl.autopilot.harness import Gcs, ready_to_drive, run
+from tests.sitl.autopilot.harness import ready_to_drive, run
 
 MAV = mavlink.MAVLink(None, srcSystem=255, srcComponent=191)
 
