@@ -74,10 +74,31 @@ class Link:
         raise NotImplementedError
 
 
+class StreamOutput:
+    """Byte-stream output that never cuts a frame: what the kernel does not take now waits for
+    the next write; past MAX_PENDING (a reader that stopped reading) it is dropped whole."""
+    MAX_PENDING = 65536
+
+    def __init__(self, raw_write):
+        self._raw_write = raw_write
+        self._pending = bytearray()
+
+    def write(self, data: bytes) -> None:
+        if len(self._pending) + len(data) > self.MAX_PENDING:
+            self._pending.clear()
+        self._pending += data
+        try:
+            n = self._raw_write(bytes(self._pending))
+        except (BlockingIOError, InterruptedError):
+            return
+        del self._pending[:n]
+
+
 class TcpLink(Link):
     def __init__(self, conn: socket.socket, addr, signing_key: bytes | None = None):
         super().__init__(f"tcp {addr[0]}:{addr[1]}", signing_key)
         self.sock = conn
+        self._out = StreamOutput(conn.send)
         conn.setblocking(False)
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
@@ -95,9 +116,7 @@ class TcpLink(Link):
 
     def write(self, data: bytes) -> None:
         try:
-            self.sock.send(data)
-        except (BlockingIOError, InterruptedError):
-            pass  # a full socket drops the frame, like a serial port nobody reads
+            self._out.write(data)
         except OSError:
             self.closed = True
 
@@ -185,6 +204,7 @@ class PtyLink(Link):
         os.set_blocking(self.master, False)
         self.path = os.ttyname(self._slave)
         super().__init__(f"pty {self.path}", signing_key)
+        self._out = StreamOutput(lambda data: os.write(self.master, data))
         self.describe = f"serial {self.path}"
 
     def fileno(self) -> int:
@@ -202,9 +222,7 @@ class PtyLink(Link):
 
     def write(self, data: bytes) -> None:
         try:
-            os.write(self.master, data)
-        except (BlockingIOError, InterruptedError):
-            pass  # output buffer full: the bytes are lost, as on a real UART
+            self._out.write(data)
         except OSError:
             pass
 

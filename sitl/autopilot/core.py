@@ -557,7 +557,7 @@ class Autopilot:
                 return None
             return mav.gps_raw_int_encode(int(self.now_s * 1e6), gps.fix_type, int(round(gps.lat_deg * 1e7)),
                                           int(round(gps.lon_deg * 1e7)), int(gps.alt_m * 1000), gps.eph_cm, 65535,
-                                          int(gps.ground_speed_m_s * 100), int(gps.course_deg * 100) % 36000,
+                                          int(round(gps.ground_speed_m_s * 100)), int(round(gps.course_deg * 100)) % 36000,
                                           gps.satellites)
         if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
             ground = math.hypot(vn, ve)
