@@ -85,6 +85,81 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_steptest(args) -> int:
+    from companion.config.controller import Controller
+    from companion.config.mission import parse_mission
+    from companion.config.schema import parse_section
+    from companion.config.vehicle import load_vehicle
+    from companion.runtime.app import Companion, StartupError, install_signal_handlers
+    from companion.runtime.clock import VehicleClock, WallClock
+    from companion.runtime.link import AutopilotLink
+    from companion.safety import SafetyParams
+    from companion.steptest import StepTestPipeline, schedule, total_duration_s
+    logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
+    try:
+        vehicle = load_vehicle(args.vehicle)
+        gains = tuple(float(g) for g in args.gains.split(","))
+        if not all(0.0 < g <= 1.0 for g in gains):
+            raise ValueError
+    except ConfigError as exc:
+        print(f"companion: {exc}", file=sys.stderr)
+        return 2
+    except ValueError:
+        print(f"companion: --gains {args.gains!r}: comma-separated input gains in 0 .. 1", file=sys.stderr)
+        return 2
+    steps = schedule(vehicle, gains, surge_s=args.surge_s, yaw_s=args.yaw_s)
+    # station-keeping: the tests need fresh position as well as attitude; any fault aborts (no resume)
+    controller = parse_section(Controller, {"name": "steptest", "profile": "station-keeping"}, "<steptest>")
+    mission = parse_mission({"name": "steptest", "steps": [{"duration_s": total_duration_s(steps) + 1, "neutral": "yes"}]},
+                            "<steptest>")
+    clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
+    log_dir = Path(args.log)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
+    pipe = StepTestPipeline(steps, tuple([1500.0] * len(vehicle.actuators)))
+    app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
+                    safety_params=SafetyParams(resume="hold"), pipeline=pipe, overrun_periods=args.overrun_periods)
+    install_signal_handlers(app)
+    try:
+        app.connect()
+    except StartupError as exc:
+        print(f"companion: refusing to start: {exc}", file=sys.stderr)
+        link.close()
+        return 3
+    print(f"companion steptest: {len(steps)} steps, {total_duration_s(steps):.0f} s", file=sys.stderr)
+    app.run()
+    link.close()
+    if not pipe.progress.done:
+        print(f"companion steptest: aborted ({app.stop_reason}; {'; '.join(app.safety_state.reasons)})",
+              file=sys.stderr)
+        return 4
+    print(json.dumps({"stop": "step tests complete", "log": str(log_dir / "companion.csv")}))
+    return 0
+
+
+def _cmd_identify(args) -> int:
+    from companion.config.vehicle import load_vehicle
+    from companion.identify import identified_vehicle, identify_log, table, write_identified
+    try:
+        vehicle = load_vehicle(args.vehicle)
+    except ConfigError as exc:
+        print(f"companion: {exc}", file=sys.stderr)
+        return 2
+    results = identify_log(Path(args.log))
+    if not results:
+        print(f"companion identify: no step tests found in {args.log}", file=sys.stderr)
+        return 2
+    print(table(results))
+    acts = [{"name": a.name, "servo_function": a.servo_function} for a in vehicle.actuators]
+    mains = [a.name for a in vehicle.actuators if a.kind == "thruster" and abs(a.azimuth_deg) < 1.0]
+    bows = [a.name for a in vehicle.actuators if a.kind == "thruster" and abs(abs(a.azimuth_deg) - 90) < 1.0]
+    doc = identified_vehicle(f"{vehicle.name}_identified", vehicle.frame, acts, mains, bows[0] if bows else None, results)
+    if args.out:
+        write_identified(Path(args.out), doc)
+        print(f"wrote {args.out}")
+    return 0
+
+
 def _cmd_demo(args) -> int:
     from companion.demo import run_demo
     return run_demo(args)
@@ -137,6 +212,26 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("run", help="drive the vehicle")
     add_run_arguments(p)
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("steptest", help="bounded step tests for identification (seed 002)")
+    p.add_argument("--connect", required=True)
+    p.add_argument("--vehicle", required=True, help="the boat's vehicle file (actuator layout)")
+    p.add_argument("--gains", default="0.1641,0.3320,0.5", help="input gains (seed 002: 42, 85, 128 / 256)")
+    p.add_argument("--surge-s", type=float, default=60.0)
+    p.add_argument("--yaw-s", type=float, default=15.0)
+    p.add_argument("--log", required=True)
+    p.add_argument("--rate", type=float, default=50.0)
+    p.add_argument("--sysid", type=int, default=255)
+    p.add_argument("--clock", choices=("wall", "vehicle"), default="wall")
+    p.add_argument("--speedup", type=float, default=1.0)
+    p.add_argument("--arm", action="store_true")
+    p.add_argument("--overrun-periods", type=float, default=None)
+    p.add_argument("--log-level", default="warning")
+    p.set_defaults(func=_cmd_steptest)
+    p = sub.add_parser("identify", help="fit seed 002 eqs. (7)-(8) to a step-test log, write a vehicle file")
+    p.add_argument("log", help="the step test's companion.csv (or its directory)")
+    p.add_argument("--vehicle", required=True, help="the boat's vehicle file (actuator names)")
+    p.add_argument("--out", help="where to write the identified first-order vehicle file")
+    p.set_defaults(func=_cmd_identify)
     p = sub.add_parser("demo", help="the main job: bundled SITL + companion + mission + report")
     p.add_argument("--vehicle", default="mu_asv")
     p.add_argument("--out", default="out/demo", help="where the log, report and PNG go")

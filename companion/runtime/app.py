@@ -74,7 +74,8 @@ class Companion:
     def __init__(self, link: AutopilotLink, clock, vehicle, controller: Controller, mission: Mission,
                  output: str = "rc-override", rate_hz: float | None = None, log_dir: Path | None = None,
                  arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False,
-                 joystick=None, gcs=None, pilot_channel: int | None = None):
+                 joystick=None, gcs=None, pilot_channel: int | None = None, pipeline=None,
+                 overrun_periods: float | None = None):
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
@@ -86,7 +87,8 @@ class Companion:
         self.safety_params = safety_params or safety.SafetyParams(
             heartbeat_timeout_s=sl.heartbeat_timeout_s, attitude_max_age_s=sl.attitude_max_age_s,
             position_max_age_s=sl.position_max_age_s)
-        self.pipeline = Pipeline(vehicle, controller, mission)
+        self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
+        self.overrun_periods = overrun_periods or controller.safety.overrun_periods
         self.frame = vehicle.frame
         self.nav = NavEstimate()
         self.params: dict[str, float] = {}
@@ -511,7 +513,7 @@ class Companion:
                 lateness = self.clock.now() - deadline
                 if lateness > self.period_s:
                     self.stats.overruns += 1
-                    if lateness > self.cfg.safety.overrun_periods * self.period_s:
+                    if lateness > self.overrun_periods * self.period_s:
                         self._overrun_fault = True  # the loop was away: stop, release, resume as configured
                     if lateness > 3 * self.period_s:  # skip the missed ticks instead of bursting
                         k = int((self.clock.now() - start) / self.period_s) + 1

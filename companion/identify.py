@@ -1,0 +1,98 @@
+"""``companion identify LOG``: seed 002's identification from a step-test log.
+
+Per step: eq. (8) fitted to the travelled distance (mm, from the step's starting point) for
+surge steps, eq. (7) to the yaw rate (rad/s) for rotation steps.  Prints a table shaped like
+seed 002's Tables 2-4 with the fit quality, and writes an identified first-order vehicle file.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from companion.identification import FirstOrderFit, fit_distance, fit_rate
+from companion.plot import read_log
+
+
+@dataclass(frozen=True)
+class StepResult:
+    test: str          # surge, yaw_starboard, yaw_port
+    input_gain: float
+    fit: FirstOrderFit
+
+    @property
+    def e_per_gain(self) -> float:
+        return self.fit.gain_e / self.input_gain
+
+
+def identify_log(path: Path) -> list[StepResult]:
+    c = read_log(path if path.suffix == ".csv" else path / "companion.csv")
+    names = c["step"]
+    out = []
+    i = 0
+    while i < len(names):
+        name = names[i]
+        j = i
+        while j < len(names) and names[j] == name:
+            j += 1
+        if isinstance(name, str) and name.split(" ")[0] in ("surge", "yaw+", "yaw-") and j - i > 20:
+            kind, g = name.split(" ")[0], float(name.split(" ")[1])
+            t = c["t_s"][i:j] - c["t_s"][i]
+            if kind == "surge":
+                d = np.hypot(c["north_m"][i:j] - c["north_m"][i], c["east_m"][i:j] - c["east_m"][i]) * 1000.0
+                out.append(StepResult("surge", g, fit_distance(t, d)))
+            else:
+                sign = 1.0 if kind == "yaw+" else -1.0
+                out.append(StepResult("yaw_starboard" if sign > 0 else "yaw_port", g,
+                                      fit_rate(t, sign * c["yaw_rate_rad_s"][i:j])))
+        i = j
+    return out
+
+
+def averages(results: list[StepResult]) -> dict[str, tuple[float, float, float]]:
+    """Per test: (mean E / input gain, mean tau, min R^2)."""
+    out = {}
+    for test in ("surge", "yaw_starboard", "yaw_port"):
+        sel = [r for r in results if r.test == test]
+        if sel:
+            out[test] = (float(np.mean([r.e_per_gain for r in sel])), float(np.mean([r.fit.time_constant_s for r in sel])),
+                         float(min(r.fit.r_squared for r in sel)))
+    return out
+
+
+def table(results: list[StepResult]) -> str:
+    lines = [f"{'test':<15}{'input gain':>11}{'E':>10}{'E/gain':>10}{'tau s':>8}{'R^2':>9}  (surge E in mm/s, yaw in rad/s)"]
+    for r in results:
+        lines.append(f"{r.test:<15}{r.input_gain:>11.4f}{r.fit.gain_e:>10.3f}{r.e_per_gain:>10.3f}"
+                     f"{r.fit.time_constant_s:>8.2f}{r.fit.r_squared:>9.4f}")
+    for test, (e, tau, r2) in averages(results).items():
+        lines.append(f"{test + ' average':<26}{'':>10}{e:>10.3f}{tau:>8.2f}{r2:>9.4f}")
+    return "\n".join(lines)
+
+
+def identified_vehicle(name: str, frame: str, actuators: list[dict], mains: list[str], bow: str | None,
+                       results: list[StepResult]) -> dict:
+    av = averages(results)
+    e_s, tau_s, r2_s = av["surge"]
+    doc = {"name": name, "description": f"{name}, identified from step tests (seed 002 eqs. 7-8)",
+           "frame": frame, "model": "first_order", "actuators": actuators,
+           "surge": {"e_positive_per_gain": round(e_s / 1000.0, 4), "tau_positive_s": round(tau_s, 3),
+                     "e_negative_per_gain": round(e_s / 1000.0, 4), "tau_negative_s": round(tau_s, 3),
+                     "pattern": [{"actuator": m, "weight": 1.0} for m in mains], "fit_r_squared": round(r2_s, 4)},
+           "source": "companion identify: averages over the step tests' input gains; astern surge was not "
+                     "step-tested and is taken equal to ahead"}
+    if bow and "yaw_starboard" in av and "yaw_port" in av:
+        (ep, tp, r2p), (en, tn, r2n) = av["yaw_starboard"], av["yaw_port"]
+        doc["yaw"] = {"e_positive_per_gain": round(ep, 4), "tau_positive_s": round(tp, 3),
+                      "e_negative_per_gain": round(en, 4), "tau_negative_s": round(tn, 3),
+                      "pattern": [{"actuator": bow, "weight": 1.0}], "fit_r_squared": round(min(r2p, r2n), 4)}
+    return doc
+
+
+def write_identified(path: Path, doc: dict) -> None:
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    if not math.isfinite(doc["surge"]["tau_positive_s"]):
+        raise ValueError("identification failed: non-finite time constant")

@@ -1,0 +1,64 @@
+"""Step tests on the SITL, identified from the log, against what the plant's steps really give."""
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from companion.config.identified import load_identified
+from companion.config.vehicle import load_vehicle
+from companion.identification import distance_model, rate_model
+from companion.identify import StepResult, averages, identify_log
+from companion.identification import fit_distance, fit_rate
+from sitl.step_response import step_tests
+from tests.sitl.sitl_process import SitlProcess
+import numpy as np
+
+
+def test_synthetic_step_log_identified_within_1_percent(tmp_path):
+    """Known E and tau written as a companion.csv: identify_log gives them back."""
+    rows = ["t_s,step,north_m,east_m,yaw_rate_rad_s"]
+    t0 = 0.0
+    for name, e, tau in (("surge 0.3320", 700.9, 10.31), ("yaw+ 0.3320", 1.36, 1.24), ("yaw- 0.3320", 1.18, 1.42)):
+        t = np.arange(0.0, 60.0 if name.startswith("surge") else 15.0, 0.02)
+        for tk in t:
+            if name.startswith("surge"):
+                d = distance_model(tk, e, tau, -e * tau) / 1000.0
+                rows.append(f"{t0 + tk:.3f},{name},{d * 0.6:.6f},{d * 0.8:.6f},0")
+            else:
+                sign = 1 if name.startswith("yaw+") else -1
+                rows.append(f"{t0 + tk:.3f},{name},0,0,{sign * rate_model(tk, e, tau):.6f}")
+        t0 += t[-1] + 1.0
+    log = tmp_path / "companion.csv"
+    log.write_text("\n".join(rows) + "\n")
+    res = {r.test: r for r in identify_log(log)}
+    assert res["surge"].fit.gain_e == pytest.approx(700.9, rel=0.01)
+    assert res["surge"].fit.time_constant_s == pytest.approx(10.31, rel=0.01)
+    assert res["yaw_starboard"].fit.gain_e == pytest.approx(1.36, rel=0.01)
+    assert res["yaw_port"].fit.time_constant_s == pytest.approx(1.42, rel=0.01)
+
+
+@pytest.mark.integration
+@pytest.mark.slow
+def test_steptest_identify_round_trip_on_the_sitl(tmp_path):
+    with SitlProcess(vehicle="mu_asv", speedup=10.0, endpoints=("tcpin:127.0.0.1:0",)) as sitl:
+        r = subprocess.run([sys.executable, "-m", "companion.cli", "steptest", "--connect",
+                            f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--log", str(tmp_path / "log"),
+                            "--clock", "vehicle", "--speedup", "10", "--arm", "--overrun-periods", "25"],
+                           capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "ident.yaml"
+    r = subprocess.run([sys.executable, "-m", "companion.cli", "identify", str(tmp_path / "log"), "--vehicle", "mu_asv",
+                        "--out", str(out)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    print(r.stdout)
+    ident = load_identified(out)          # a file the companion can run on
+    measured = averages(identify_log(tmp_path / "log"))
+    truth_fits = step_tests(load_vehicle("mu_asv"), surge_duration_s=60.0, yaw_duration_s=15.0)
+    truth = averages([StepResult(f.test, f.input_gain, f.fit) for f in truth_fits])
+    for test in ("surge", "yaw_starboard", "yaw_port"):
+        (e, tau, _), (e0, tau0, _) = measured[test], truth[test]
+        print(test, "E/gain", round(e, 3), "vs", round(e0, 3), "tau", round(tau, 3), "vs", round(tau0, 3))
+        assert e == pytest.approx(e0, rel=0.05)
+        assert tau == pytest.approx(tau0, rel=0.05)
+    assert ident.surge.e_positive_per_gain == pytest.approx(measured["surge"][0] / 1000.0, rel=1e-3)
