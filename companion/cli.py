@@ -118,7 +118,8 @@ def _cmd_steptest(args) -> int:
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
     pipe = StepTestPipeline(steps, tuple([1500.0] * len(vehicle.actuators)))
     app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
-                    safety_params=SafetyParams(resume="hold"), pipeline=pipe, overrun_periods=args.overrun_periods)
+                    safety_params=SafetyParams(resume="hold"), pipeline=pipe, overrun_periods=args.overrun_periods,
+                    abort_on_fault=True)
     install_signal_handlers(app)
     try:
         app.connect()

@@ -46,8 +46,14 @@ def identify_log(path: Path) -> list[StepResult]:
                 out.append(StepResult("surge", g, fit_distance(t, d)))
             else:
                 sign = 1.0 if kind == "yaw+" else -1.0
-                out.append(StepResult("yaw_starboard" if sign > 0 else "yaw_port", g,
-                                      fit_rate(t, sign * c["yaw_rate_rad_s"][i:j])))
+                r = c["yaw_rate_rad_s"][i:j]
+                if "attitude_age_s" in c:
+                    # each rate at the time the autopilot measured it, once: not the loop's tick time
+                    ts = c["t_s"][i:j] - c["attitude_age_s"][i:j] - c["t_s"][i]
+                    ts, first = np.unique(np.round(ts, 4), return_index=True)
+                    keep = ts >= 0.0
+                    t, r = ts[keep], r[first][keep]
+                out.append(StepResult("yaw_starboard" if sign > 0 else "yaw_port", g, fit_rate(t, sign * r)))
         i = j
     return out
 

@@ -26,7 +26,7 @@ class Step:
 
 
 def schedule(vehicle: Vehicle, gains=DEFAULT_GAINS, surge_s: float = 60.0, yaw_s: float = 15.0,
-             settle_surge_s: float = 60.0, settle_yaw_s: float = 25.0) -> list[Step]:
+             settle_surge_s: float = 40.0, settle_yaw_s: float = 15.0) -> list[Step]:
     mains = [i for i, a in enumerate(vehicle.actuators) if a.kind == "thruster" and abs(a.azimuth_deg) < 1.0]
     bows = [i for i, a in enumerate(vehicle.actuators) if a.kind == "thruster" and abs(abs(a.azimuth_deg) - 90) < 1.0]
     n = len(vehicle.actuators)
@@ -51,22 +51,34 @@ class _Progress:
     done: bool = False
 
 
+QUIET_YAW_RATE_RAD_S = 0.01
+QUIET_SURGE_M_S = 0.03
+
+
 class StepTestPipeline:
-    """Drop-in for ``Pipeline`` in the runtime: same tick interface, open-loop steps."""
+    """Drop-in for ``Pipeline`` in the runtime: same tick interface, open-loop steps.  A settle
+    step lasts at least its duration and then until the boat is quiet (|r| < 0.01 rad/s and
+    |u| < 0.03 m/s, at most three times its duration), so every test starts from rest as the
+    first-order fits assume."""
 
     def __init__(self, steps: list[Step], neutral: tuple[float, ...]):
         self.steps, self._neutral = steps, neutral
         self.progress = _Progress()
-        self._start: float | None = None
+        self._index = 0
+        self._step_start: float | None = None
 
     def tick(self, nav: NavEstimate, now_s: float, dt: float):
-        if self._start is None:
-            self._start = now_s
-        t = now_s - self._start
-        for s in self.steps:
-            if t < s.duration_s:
+        while self._index < len(self.steps):
+            s = self.steps[self._index]
+            if self._step_start is None:
+                self._step_start = now_s
+            elapsed = now_s - self._step_start
+            quiet = abs(nav.yaw_rate_rad_s) < QUIET_YAW_RATE_RAD_S and abs(nav.surge_m_s) < QUIET_SURGE_M_S
+            finished = elapsed >= s.duration_s and (s.name != "settle" or quiet or elapsed >= 3 * s.duration_s)
+            if not finished:
                 return Setpoint(step_name=s.name, neutral=False), s.pwm_us, {}
-            t -= s.duration_s
+            self._index += 1
+            self._step_start = None
         self.progress.done = True
         return Setpoint(step_name="done"), self._neutral, {}
 
@@ -79,6 +91,6 @@ class StepTestPipeline:
     def reset_controllers(self) -> None:
         pass
 
-
 def total_duration_s(steps: list[Step]) -> float:
-    return math.fsum(s.duration_s for s in steps)
+    """The longest the schedule can take (settle steps may stretch to three times their length)."""
+    return math.fsum(s.duration_s * (3 if s.name == "settle" else 1) for s in steps)

@@ -75,7 +75,7 @@ class Companion:
                  output: str = "rc-override", rate_hz: float | None = None, log_dir: Path | None = None,
                  arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False,
                  joystick=None, gcs=None, pilot_channel: int | None = None, pipeline=None,
-                 overrun_periods: float | None = None):
+                 overrun_periods: float | None = None, abort_on_fault: bool = False):
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
@@ -89,6 +89,7 @@ class Companion:
             position_max_age_s=sl.position_max_age_s)
         self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
         self.overrun_periods = overrun_periods or controller.safety.overrun_periods
+        self.abort_on_fault = abort_on_fault  # step tests: a fault ends the run instead of waiting to resume
         self.frame = vehicle.frame
         self.nav = NavEstimate()
         self.params: dict[str, float] = {}
@@ -501,6 +502,9 @@ class Companion:
                     self._print_status(now, sp, pwm)
                 if not alive:
                     self.stop_reason = "mission complete"
+                    break
+                if self.abort_on_fault and self.safety_state.state == "released":
+                    self.stop_reason = "aborted: " + "; ".join(self.safety_state.reasons)
                     break
                 if max_duration_s is not None and now - start > max_duration_s:
                     self.stop_reason = "duration reached"

@@ -45,7 +45,7 @@ def test_steptest_identify_round_trip_on_the_sitl(tmp_path):
         r = subprocess.run([sys.executable, "-m", "companion.cli", "steptest", "--connect",
                             f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--log", str(tmp_path / "log"),
                             "--clock", "vehicle", "--speedup", "10", "--arm", "--overrun-periods", "25"],
-                           capture_output=True, text=True, timeout=240)
+                           capture_output=True, text=True, timeout=200)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "ident.yaml"
     r = subprocess.run([sys.executable, "-m", "companion.cli", "identify", str(tmp_path / "log"), "--vehicle", "mu_asv",
