@@ -432,7 +432,7 @@ class Companion:
             if breach:
                 faults.append(breach)
         if self._overrun_fault:
-            faults.append("tick overrun longer than three periods")
+            faults.append(f"tick overrun longer than {self.overrun_periods:g} periods")
             self._overrun_fault = False
         return tuple(faults)
 

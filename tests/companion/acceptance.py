@@ -87,9 +87,9 @@ def run_mission(tmp_path: Path, *, plant: str, model: str, controller: str, step
                                "--controller", controller, "--mission", str(mission), "--clock", "vehicle",
                                "--speedup", str(speedup), "--arm", "--log", str(tmp_path / "log"),
                                "--output", output,
-                               # at 10x, 3 periods are 6 ms of wall time: this shared machine's scheduler
+                               # at 10x, 3 periods are 6 ms of wall time: this shared machine's scheduler and disk
                                # hiccups would trip the overrun failsafe; these tests measure control
-                               "--overrun-periods", "25", *extra],
+                               "--overrun-periods", "100", *extra],
                               capture_output=True, text=True, timeout=60 + 3 * total / speedup)
         time.sleep(0.2)
         obs.stop_flag = True
