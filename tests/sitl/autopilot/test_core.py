@@ -156,7 +156,7 @@ def test_radio_failsafe_without_receiver_holds_and_says_so():
     assert "Radio Failsafe" in texts
     run(ap, 0.05)
     assert ap.outputs[:3] == [1500, 1500, 1500]
-    assert _heartbeats(link) == [] or True
+    link.take("HEARTBEAT")
     run(ap, 1.0)
     assert _heartbeats(link)[-1].system_status == mavlink.MAV_STATE_CRITICAL
 
