@@ -62,15 +62,20 @@ STATION = [{"name": "hold", "duration_s": 150, "hold": "here", "heading_deg": 0}
 SEA = ("--wind", "10,0", "--waves", "0.3")
 
 
-def test_mu_asv_station_keeping_in_wind_and_waves(tmp_path):
-    run = run_mission(tmp_path, plant="mu_asv", model=f"{VEH}/mu_asv.yaml", controller="mu_asv_station",
+def _station_keeping(tmp_path, plant: str, label: str, metres: float, degrees: float) -> None:
+    """Hold station 150 s in the SEA; 95 % of the samples after 30 s within ``metres`` and ``degrees``."""
+    run = run_mission(tmp_path, plant=plant, model=f"{VEH}/mu_asv.yaml", controller="mu_asv_station",
                       steps=STATION, sitl_args=SEA)
     assert run.returncode == 0, run.stderr
     d, herr = _hold(run)
-    print("station keeping: within 1 m", np.mean(d <= 1.0), "p95 m", np.percentile(d, 95),
-          "within 5 deg", np.mean(herr <= 5.0), "p95 deg", np.percentile(herr, 95))
-    assert np.mean(d <= 1.0) >= 0.95, np.percentile(d, 95)
-    assert np.mean(herr <= 5.0) >= 0.95, np.percentile(herr, 95)
+    print(f"{label}: within {metres:g} m", np.mean(d <= metres), "p95 m", np.percentile(d, 95),
+          f"within {degrees:g} deg", np.mean(herr <= degrees), "p95 deg", np.percentile(herr, 95))
+    assert np.mean(d <= metres) >= 0.95, np.percentile(d, 95)
+    assert np.mean(herr <= degrees) >= 0.95, np.percentile(herr, 95)
+
+
+def test_mu_asv_station_keeping_in_wind_and_waves(tmp_path):
+    _station_keeping(tmp_path, "mu_asv", "station keeping", 1.0, 5.0)
 
 
 def test_mu_asv_station_keeping_with_model_mismatch(tmp_path):
@@ -81,14 +86,7 @@ def test_mu_asv_station_keeping_with_model_mismatch(tmp_path):
         data["damping"][k] *= 0.7
     plant = tmp_path / "mu_asv_heavy.yaml"
     plant.write_text(yaml.safe_dump(data))
-    run = run_mission(tmp_path, plant=str(plant), model=f"{VEH}/mu_asv.yaml", controller="mu_asv_station",
-                      steps=STATION, sitl_args=SEA)
-    assert run.returncode == 0, run.stderr
-    d, herr = _hold(run)
-    print("mismatch: within 2 m", np.mean(d <= 2.0), "p95 m", np.percentile(d, 95),
-          "within 10 deg", np.mean(herr <= 10.0), "p95 deg", np.percentile(herr, 95))
-    assert np.mean(d <= 2.0) >= 0.95, np.percentile(d, 95)
-    assert np.mean(herr <= 10.0) >= 0.95, np.percentile(herr, 95)
+    _station_keeping(tmp_path, str(plant), "mismatch", 2.0, 10.0)
 
 
 def test_identified_first_order_boat_tracks_a_speed_step(tmp_path):

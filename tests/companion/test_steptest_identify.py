@@ -3,13 +3,11 @@ import subprocess
 import sys
 
 import pytest
-import yaml
 
 from companion.config.identified import load_identified
 from companion.config.vehicle import load_vehicle
 from companion.identification import distance_model, rate_model
 from companion.identify import StepResult, averages, identify_log
-from companion.identification import fit_distance, fit_rate
 from sitl.step_response import step_tests
 from tests.sitl.sitl_process import SitlProcess
 import numpy as np
