@@ -213,17 +213,25 @@ class PatternAllocator:
         self.vehicle = vehicle
         self.names = [a.name for a in vehicle.actuators]
 
+    def weights(self, axis_name: str) -> list[float]:
+        """PWM offset per unit input gain on each actuator, in units of 400 us."""
+        w = [0.0] * len(self.names)
+        for p in getattr(self.vehicle, axis_name).pattern:
+            w[self.names.index(p.actuator)] += p.weight
+        return w
+
     def allocate(self, gains: dict[str, float]) -> AllocationResult:
-        offsets = [0.0] * len(self.names)
-        limits = {}
-        for axis_name, g in gains.items():
-            axis = getattr(self.vehicle, axis_name)
-            clipped = max(-1.0, min(1.0, g))
-            limits[axis_name] = 0 if clipped == g else (1 if g > 1 else -1)
-            for p in axis.pattern:
-                offsets[self.names.index(p.actuator)] += PWM_HALF_RANGE_US * p.weight * clipped
+        limits = {axis: 0 if -1.0 <= g <= 1.0 else (1 if g > 1 else -1) for axis, g in gains.items()}
+        offsets = tuple(float(o) for o in self.offsets_us(gains))
         pwm = tuple(max(1100.0, min(1900.0, PWM_NEUTRAL_US + o)) for o in offsets)
-        return AllocationResult(pwm, limits, tuple(offsets), (0.0, 0.0, 0.0, 0.0))
+        return AllocationResult(pwm, limits, offsets, (0.0, 0.0, 0.0, 0.0))
+
+    def offsets_us(self, gains: dict) -> np.ndarray:
+        """PWM offsets (..., n_actuators) for gains that are floats or arrays of candidates."""
+        out = 0.0
+        for axis_name, g in gains.items():
+            out = out + PWM_HALF_RANGE_US * np.multiply.outer(np.clip(g, -1.0, 1.0), self.weights(axis_name))
+        return np.broadcast_to(out, np.shape(out) if np.ndim(out) else (len(self.names),))
 
     def neutral(self) -> tuple[float, ...]:
         return tuple(PWM_NEUTRAL_US for _ in self.names)

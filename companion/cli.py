@@ -34,6 +34,8 @@ def _cmd_run(args) -> int:
         vehicle = load_vehicle_any(args.vehicle)
         controller = load_controller(args.controller)
         mission = load_mission(args.mission) if args.mission else load_mission(f"default_{controller.profile}")
+        from companion.pipeline import check_pairing
+        check_pairing(vehicle, controller)
     except ConfigError as exc:
         print(f"companion: {exc}", file=sys.stderr)
         return 2

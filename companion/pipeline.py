@@ -7,6 +7,7 @@ from dataclasses import replace
 
 from companion.allocation import ForceAllocator, PatternAllocator
 from companion.config.controller import Controller
+from companion.config.schema import ConfigError
 from companion.config.identified import IdentifiedVehicle
 from companion.config.mission import Mission
 from companion.config.vehicle import Vehicle
@@ -16,10 +17,19 @@ from companion.profiles import ControlInternal, control
 from companion.vehicle_model import FirstOrderModel, PhysicalModel
 
 
+def check_pairing(model_vehicle: Vehicle | IdentifiedVehicle, controller: Controller) -> None:
+    """Refuse, before anything is armed, a controller that cannot run on this vehicle file."""
+    if controller.station.law == "seed002" and not isinstance(model_vehicle, IdentifiedVehicle):
+        raise ConfigError(f"controller {controller.name}", "station.law",
+                          f"seed002 runs on an identified first-order vehicle file (model: first_order); "
+                          f"{model_vehicle.name} is a physical model: use position_smc")
+
+
 class Pipeline:
     """The companion's estimation-free chain: guidance -> control -> allocation."""
 
     def __init__(self, model_vehicle: Vehicle | IdentifiedVehicle, controller: Controller, mission: Mission):
+        check_pairing(model_vehicle, controller)
         self.cfg, self.mission = controller, mission
         if isinstance(model_vehicle, IdentifiedVehicle):
             self.model = FirstOrderModel(model_vehicle)

@@ -13,13 +13,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from companion.config.controller import Controller
+from companion.control import seed002
 from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_smc, rate_smc
 from companion.estimation import NavEstimate
 from companion.frames import ned_to_body
 from companion.guidance import Setpoint
 from companion.vehicle_model import FirstOrderModel, PhysicalModel
 
-LOOPS = ("surge", "yaw_rate", "roll_rate", "along", "lateral")
+LOOPS = ("surge", "yaw_rate", "roll_rate", "along", "lateral", "distance_mm_s")
 
 
 @dataclass(frozen=True)
@@ -143,6 +144,8 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
     filt: dict[str, float] = {}
     surge_ref = None
     u, r = nav.surge_m_s, nav.yaw_rate_rad_s
+    if profile == "station-keeping" and sp.hold_north_m is not None and cfg.station.law == "seed002":
+        return _seed002_dps(m, cfg.station.seed002, nav, sp, internal, dt)
     if profile == "station-keeping" and sp.hold_north_m is not None:
         e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
         e_gain, tau = m.gain_and_tau("surge", -e_x)
@@ -169,3 +172,21 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         diag["heading_sp"] = sp.heading_rad
     return Command("gain", gains=gains), replace(internal, integrals=ints, yaw_sign=yaw_sign, surge_ref=surge_ref,
                                                        filtered=filt), diag
+
+
+def _seed002_dps(m: FirstOrderModel, g, nav, sp, internal, dt):
+    """Seed 002's simple DPS: distance along the hull on the main thrusters, eq. (17) on the bow."""
+    ints = dict(internal.integrals)
+    e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
+    s = m.vehicle.surge
+    u1, ints["distance_mm_s"], sigma1 = seed002.distance_smc(
+        e_x, nav.surge_m_s, ints["distance_mm_s"], s.e_positive_per_gain, s.tau_positive_s, s.e_negative_per_gain,
+        s.tau_negative_s, g.k1, g.alpha1_mm_s, g.s11_s, g.s12_s2, dt)
+    gains = {"surge": float(u1)}
+    diag = {"distance_e": float(e_x), "distance_sigma": float(sigma1)}
+    if sp.heading_rad is not None and m.vehicle.yaw is not None:
+        u2, sigma2 = seed002.heading_smc(nav.heading_rad - sp.heading_rad, nav.yaw_rate_rad_s, g.k2,
+                                         g.alpha2_rad_s, g.s21_per_s)
+        gains["yaw"] = float(u2)
+        diag.update(heading_sigma=float(sigma2), heading_sp=sp.heading_rad)
+    return Command("gain", gains=gains), replace(internal, integrals=ints), diag

@@ -17,7 +17,7 @@ from companion.estimation import NavEstimate
 from companion.frames import (EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned)
 from companion.pipeline import Pipeline
 from sitl.environment import EnvironmentConfig
-from sitl.vessel import Vessel
+from sitl.vessel import DEFAULT_DT_S, Vessel
 
 
 DEFAULT_HOME = (35.0, 139.8)  # the SITL's default home; waypoints in lat/lon are taken about it
@@ -41,8 +41,8 @@ class Trace:
 
 def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, mission: Mission,
                     environment: EnvironmentConfig | None = None, seed: int = 0,
-                    initial_state=None) -> Trace:
-    vessel = Vessel(plant, environment, seed=seed)
+                    initial_state=None, plant_dt_s: float = DEFAULT_DT_S) -> Trace:
+    vessel = Vessel(plant, environment, dt_s=plant_dt_s, seed=seed)
     vessel.reset(state=initial_state)
     pipe = Pipeline(model_vehicle, controller, mission)
     dt = 1.0 / controller.rate_hz

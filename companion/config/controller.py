@@ -52,7 +52,26 @@ class PositionSmc:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Seed002Dps:
+    """Seed 002's simple DPS (eqs. (16)-(17)) on an identified first-order model, in the paper's
+    units: distance in mm (its E is in mm/s), input gains as fractions of full PWM (+-1 = +-400 us),
+    heading in rad.  Defaults: the paper's GA1 set (Tables 5-6)."""
+    k1: float = number(0.0, 10.0, default=1.13e-3, doc="distance switching gain, input gain")
+    alpha1_mm_s: float = number(1e-9, 1e9, default=5.49e-1, doc="boundary of sigma1 = S11 e + S12 e_dot + int e")
+    s11_s: float = number(1e-9, 1e4, default=6.81e-2)
+    s12_s2: float = number(1e-9, 1e4, default=5.74e-4)
+    k2: float = number(0.0, 1000.0, default=20.59, doc="heading switching gain, input gain")
+    alpha2_rad_s: float = number(1e-9, 1e4, default=2.15e-2, doc="boundary of sigma2 = S21 (theta - theta_r) + theta_dot")
+    s21_per_s: float = number(1e-9, 1e4, default=26.24)
+
+
+@dataclass(frozen=True, kw_only=True)
 class StationKeeping:
+    law: str = choice(("position_smc", "seed002"), default="position_smc",
+                      doc="position_smc: along/lateral position SMCs and the heading loop; seed002: the paper's "
+                          "simple DPS (distance SMC on the main thrusters, eq. (17) on the bow thruster), "
+                          "identified first-order vehicles only")
+    seed002: Seed002Dps = field(default_factory=Seed002Dps)
     along: PositionSmc = field(default_factory=PositionSmc)
     lateral: PositionSmc = field(default_factory=PositionSmc)
     actuator_time_constant_s: float = number(0.05, 30.0, default=1.0,

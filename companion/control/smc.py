@@ -13,7 +13,8 @@ equivalent-control derivation because the source's matrices are garbled):
     sigma_dot = 0  ->  u_eq = -(S11 e_dot + e + S12 f) / (S12 b),  u = u_eq - K1 B(sigma)
 In sliding mode S12 s^2 + S11 s + 1 = 0: stable for S11, S12 > 0.
 
-Heading, seed 002 eq. (17): u2 = -K2 sigma2 / (|sigma2| + alpha2), sigma2 = S21 (theta - theta_r) + theta_dot.
+Seed 002's own heading law (eq. (17)) and its distance law in the paper's units live in
+``companion.control.seed002``.
 
 Anti-windup: the integral only runs inside the boundary layer (|S| <= phi; during reaching
 the switching term does the work, and integrating a large S there only winds up), and
@@ -82,12 +83,6 @@ def position_smc(e: float, e_dot: float, f: float, b: float, g: PositionSmc, int
     u_sw = -k * (1.0 if b > 0 else -1.0) * boundary(sigma, g.alpha, "sigmoid")
     new_integral = _integrate(integral, e, dt, limit, b, g.integral_limit_m_s)
     return u_eq + u_sw, new_integral, SmcDiagnostics(e, sigma, u_eq, u_sw, k, new_integral)
-
-
-def heading_smc_seed002(theta: float, theta_r: float, theta_dot: float, s21: float, k2: float, alpha2: float):
-    """Seed 002 eq. (17): the bow-thruster input (normalised), with sigma2 for the log."""
-    sigma2 = s21 * wrap_pi(theta - theta_r) + theta_dot
-    return -k2 * sigma2 / (abs(sigma2) + alpha2), sigma2
 
 
 def heading_to_yaw_rate(heading: float, heading_d: float, gain_per_s: float, max_rate: float) -> float:

@@ -4,7 +4,7 @@ import math
 import pytest
 
 from companion.config.controller import PositionSmc, SmcGains
-from companion.control.smc import boundary, heading_smc_seed002, heading_to_yaw_rate, position_smc, rate_smc
+from companion.control.smc import boundary, heading_to_yaw_rate, position_smc, rate_smc
 
 
 def test_boundary_layer_forms():
@@ -71,10 +71,7 @@ def test_position_smc_sliding_dynamics_are_the_chosen_polynomial():
     assert abs(e) < 0.01
 
 
-def test_heading_laws():
-    u2, sigma = heading_smc_seed002(math.radians(10), 0.0, 0.0, 26.24, 20.59, 2.15e-2)  # GA1 heading gains
-    assert sigma == pytest.approx(26.24 * math.radians(10))
-    assert u2 == pytest.approx(-20.59 * sigma / (abs(sigma) + 2.15e-2))
+def test_heading_loop():
     # the outer loop wraps: from 350 deg to 10 deg is +20 deg, not -340
     assert heading_to_yaw_rate(math.radians(350), math.radians(10), 0.5, 1.0) == pytest.approx(0.5 * math.radians(20))
     assert heading_to_yaw_rate(0.0, math.radians(170), 5.0, 0.3) == 0.3
