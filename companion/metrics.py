@@ -46,3 +46,27 @@ def hold_metrics(north: np.ndarray, east: np.ndarray, heading_err_rad: np.ndarra
     return {"p95_distance_m": float(np.percentile(d, 95)), "max_distance_m": float(np.max(d)),
             "p95_heading_err_deg": float(np.percentile(h, 95)), "share_within_1m": float(np.mean(d <= 1.0)),
             "share_within_5deg": float(np.mean(h <= 5.0))}
+
+
+@dataclass(frozen=True)
+class SlidingCheck:
+    share_held: float         # of the time outside the boundary layer, where S dS/dt <= -eta |S| held
+    reaching_time_s: float    # first time |S| <= phi (inf: never)
+    reaching_bound_s: float   # |S(0)| / eta, the sliding condition's bound on the time to reach S = 0
+    time_outside_s: float
+
+
+def sliding_condition(t: np.ndarray, s: np.ndarray, eta: float, phi: float, tolerance: float = 0.02) -> SlidingCheck:
+    """Seed 000 eqs. (10)/(22): S S_dot <= -eta |S| while |S| > phi.  The law makes it an
+    equality where the model is exact, so a numerical dS/dt (central differences) is allowed
+    ``tolerance`` of eta before it counts as violated."""
+    t, s = np.asarray(t, float), np.asarray(s, float)
+    ds = np.gradient(s, t)
+    outside = np.abs(s) > phi
+    held = s * ds <= -(1.0 - tolerance) * eta * np.abs(s)
+    dt = np.gradient(t)
+    time_out = float(np.sum(dt[outside]))
+    share = float(np.sum(dt[outside & held]) / time_out) if time_out > 0 else 1.0
+    inside = np.where(~outside)[0]
+    reach = float(t[inside[0]] - t[0]) if len(inside) else float("inf")
+    return SlidingCheck(share, reach, abs(float(s[0])) / eta if eta > 0 else float("inf"), time_out)

@@ -28,6 +28,8 @@ def main(argv: list[str] | None = None) -> int:
     add_run_parser(sub)
     from sitl.demo import add_demo_parser
     add_demo_parser(sub)
+    from sitl.evaluate import add_evaluate_parser
+    add_evaluate_parser(sub)
     from sitl.tune import add_tune_parser
     add_tune_parser(sub)
     args = parser.parse_args(argv)

@@ -6,8 +6,9 @@ waves); the controller is the companion's own pure law (``companion.control.seed
 the identified first-order vehicle file and its PWM patterns, so what is tuned here is what
 ``companion run`` executes.  Every candidate sees the same sea (same seed): the objectives
 differ only by the gains.  Control at 50 Hz with one RK4 plant step per tick (0.02 s): the
-batch budget (200 candidates x 60 s in 2 s) does not allow 0.01 s, and the objectives of
-GA1/GA2 move by under 2 % between the two (tests/sitl/test_dps_batch.py).
+batch budget (200 candidates x 60 s in 2 s) does not allow 0.01 s; the distance objective
+moves by under 3 % between the two, the heading objective by 5-10 %, no more than gain
+changes of 1e-6 move it (tests/sitl/test_dps_batch.py).
 """
 from __future__ import annotations
 

@@ -13,7 +13,7 @@ import json
 import math
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +45,12 @@ class TuneResult:
     dominated: dict[str, list[int]]  # paper set -> front members that dominate it
     generations: int
     seconds_per_generation: float
+    # the chosen set as written (6 digits) against GA1/GA2, re-evaluated on the scenario's sea
+    # and on others: sea seed -> {"chosen" | paper name: objectives}
+    verification: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    def dominated_seas(self, paper_name: str) -> list[int]:
+        return [sea for sea, v in self.verification.items() if dominates(v["chosen"], v[paper_name])]
 
 
 def _to_gains(x_log10: np.ndarray) -> dict[str, np.ndarray]:
@@ -112,10 +118,28 @@ def tune(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsSc
     front = np.atleast_2d(res.F)
     order = np.argsort(front[:, 0])
     x, front = x[order], front[order]
-    gains = [Seed002Dps(**{k: float(10.0 ** x[i, j]) for j, k in enumerate(GAIN_NAMES)}) for i in range(len(x))]
+    # 6 significant digits: what the YAML holds, so the file reproduces the numbers quoted
+    gains = [Seed002Dps(**{k: float(f"{10.0 ** x[i, j]:.6g}") for j, k in enumerate(GAIN_NAMES)})
+             for i in range(len(x))]
     paper = evaluate_paper_sets(plant, model, scenario) if compare_paper else {}
     chosen, dominated = choose(front, paper)
-    return TuneResult(gains, front, paper, chosen, dominated, generations, statistics.median(timings))
+    result = TuneResult(gains, front, paper, chosen, dominated, generations, statistics.median(timings))
+    if compare_paper:
+        result.verification = verify(plant, model, gains[chosen], scenario)
+    return result
+
+
+def verify(plant: Vehicle, model: IdentifiedVehicle, chosen: Seed002Dps, scenario: DpsScenario,
+           extra_seas: int = 3) -> dict[int, dict[str, np.ndarray]]:
+    """The heading objective moves by several % for gain changes of 1e-6 (the bow thruster's
+    dead band and bang-bang phases make the closed loop sensitive), so a front member can be
+    lucky on one sea: re-evaluate the chosen set and GA1/GA2 on the scenario's sea and others."""
+    sets = [chosen] + [load_controller(n).station.seed002 for n in PAPER_SETS]
+    out = {}
+    for sea in range(scenario.seed, scenario.seed + 1 + extra_seas):
+        f = _objective_matrix(run_dps_batch(plant, model, gains_array(sets), replace(scenario, seed=sea)))
+        out[sea] = {"chosen": f[0], **{n: f[i + 1] for i, n in enumerate(PAPER_SETS)}}
+    return out
 
 
 def improvement_pct(better: np.ndarray, worse: np.ndarray) -> list[float]:
@@ -138,13 +162,16 @@ def front_table(result: TuneResult) -> str:
 
 
 def controller_yaml(result: TuneResult, scenario: DpsScenario, seed: int, population: int) -> str:
-    g, f = result.gains[result.chosen], result.objectives[result.chosen]
+    g = result.gains[result.chosen]
+    own = result.verification.get(scenario.seed)
+    f = own["chosen"] if own else result.objectives[result.chosen]
     claims = []
-    for name, idx in result.dominated.items():
-        if result.chosen in idx:
-            pct = improvement_pct(f, result.paper[name])
+    for name in result.paper:
+        if own and dominates(f, own[name]):
+            pct = improvement_pct(f, own[name])
             claims.append(f"dominates {name[-3:].upper()} (" + ", ".join(
-                f"{k} {p:+.0f} %" for k, p in zip(OBJECTIVES, pct)) + " better)")
+                f"{k} {p:+.0f} %" for k, p in zip(OBJECTIVES, pct)) + " better), on "
+                f"{len(result.dominated_seas(name))} of {len(result.verification)} seas")
     gains = ", ".join(f"{k}: {getattr(g, k):.6g}" for k in GAIN_NAMES)
     return (f"name: mu_asv_tuned\nprofile: station-keeping\nrate_hz: {scenario.rate_hz:g}\nsource: >\n"
             f"  Written by sitl tune (NSGA-II, population {population}, {result.generations} generations, seed {seed})\n"
@@ -250,17 +277,24 @@ def _cmd_tune(args) -> int:
         for g, f in zip(result.gains, result.objectives):
             fh.write(",".join(f"{v:.6g}" for v in list(f) + [getattr(g, k) for k in GAIN_NAMES]) + "\n")
     plot_front(result, out / "front.png")
+    verification = {str(sea): {k: dict(zip(OBJECTIVES, map(float, v))) for k, v in objs.items()}
+                    for sea, objs in result.verification.items()}
+    summary = {"scenario": scenario.describe(), "front_size": len(result.gains),
+               "seconds_per_generation": round(result.seconds_per_generation, 3),
+               "chosen_gains": {k: getattr(result.gains[result.chosen], k) for k in GAIN_NAMES},
+               "verification": verification,
+               "chosen_dominates_on_seas": {k: result.dominated_seas(k) for k in result.paper},
+               "front_members_dominating": {k: len(v) for k, v in result.dominated.items()},
+               "yaml": str(out / "mu_asv_tuned.yaml")}
     if args.json:
-        chosen = result.objectives[result.chosen]
-        print(json.dumps({"scenario": scenario.describe(), "front_size": len(result.gains),
-                          "seconds_per_generation": round(result.seconds_per_generation, 3),
-                          "paper": {k: dict(zip(OBJECTIVES, map(float, v))) for k, v in result.paper.items()},
-                          "chosen": dict(zip(OBJECTIVES, map(float, chosen))),
-                          "dominates": {k: [improvement_pct(result.objectives[i], result.paper[k]) for i in v[:5]]
-                                        for k, v in result.dominated.items()},
-                          "yaml": str(out / "mu_asv_tuned.yaml")}, indent=1))
+        print(json.dumps(summary, indent=1))
     else:
         print(f"scenario: {scenario.describe()}")
         print(front_table(result))
+        print("chosen set re-evaluated as written (sea seed: chosen | GA1 | GA2; rms m, rms deg, chatter us):")
+        for sea, objs in result.verification.items():
+            print(f"  sea {sea}: " + " | ".join(" ".join(f"{x:.3g}" for x in v) for v in objs.values()))
+        print(f"chosen dominates GA1 on seas {result.dominated_seas('mu_asv_ga1')}, "
+              f"GA2 on seas {result.dominated_seas('mu_asv_ga2')}")
         print(f"wrote {out / 'mu_asv_tuned.yaml'}, {out / 'front.csv'}, {out / 'front.png'}")
     return 0

@@ -21,7 +21,7 @@ from companion.frames import RHO_WATER_KG_M3, STATE_SIZE
 from sitl.actuators import (interp_scalar, lag_factor, normalized_pwm, rudder_coefficients,
                             thrust_table, thruster_geometry)
 from sitl.environment import EnvironmentConfig, EnvironmentRealization, realize
-from sitl.hull import COEFFICIENT_NAMES, hull_coefficients, rk4_step, sway_yaw_mass
+from sitl.hull import COEFFICIENT_NAMES, hull_coefficients, rk4_step, sway_yaw_mass, wind_force
 from sitl.waves import wave_force_amplitudes, wave_forces
 from sitl.wind import air_velocity_ned, gust_m_s
 
@@ -143,6 +143,15 @@ class Vessel:
         self._steps += 1
         self.time_s = self._steps * self.dt_s
         return self.state
+
+    def environment_forces(self) -> tuple[float, float, float]:
+        """Wind plus wave force and moment (X N, Y N, N N m) on the hull at this instant: what
+        seed 001's controller is assumed to know (its U_surge, V_sway, N_yaw include them)."""
+        f: dict = {}
+        self._environment_forcing(f)
+        x = self.state
+        wx, wy, wn = wind_force(x[4], x[5], math.cos(x[2]), math.sin(x[2]), f["wind_n"], f["wind_e"], self._c)
+        return wx + f["wave_x"], wy + f["wave_y"], wn + f["wave_n"]
 
     def step(self, pwm_us: Sequence[float]) -> list[float]:
         fx = fy = fn = fk = rx = ry = rn = 0.0

@@ -1,0 +1,95 @@
+"""sitl evaluate: seed 001 Table 2's trend, seed 000's claim, seed 002's GA sets, the JSON records."""
+import json
+
+import pytest
+
+from sitl.cli import main
+from sitl.evaluate import CONDITIONS, evaluate
+
+ORDER = list(CONDITIONS)   # no environment, 15 m/s + 0.4 m, 23 m/s + 0.6 m
+
+
+@pytest.fixture(scope="module")
+def result():
+    runs = {}
+    return evaluate(1, runs), runs
+
+
+def _table2(records, variant, motion, key):
+    by = {r["condition"]: r for r in records if r["scenario"] == "seed001_table2" and r["variant"] == variant
+          and r["motion"] == motion}
+    return [by[c][key] for c in ORDER]
+
+
+@pytest.mark.parametrize("motion", ["surge", "sway", "yaw"])
+def test_table2_paper_variant(result, motion):
+    records, _ = result
+    err = _table2(records, "paper", motion, "steady_error_pct")
+    rms = _table2(records, "paper", motion, "tracking_rms_pct")
+    settle = _table2(records, "paper", motion, "settling_time_s")
+    over = _table2(records, "paper", motion, "overshoot_pct")
+    # the paper's order of magnitude: steady error below its 0.2 %, no overshoot in calm water,
+    # under 1 % (wave motion) in wind and waves
+    assert max(err) < 0.2 and over[0] == 0.0 and max(over) < 1.0
+    # calm water: the model is exact and S decays inside the boundary layer
+    assert err[0] < 1e-3 and rms[0] < 1e-3
+    # wind and waves cancelled at 50 Hz leave a residual that grows with the sea in surge and
+    # sway; in yaw it is flat between the two seas (0.16 %: the boat turns at 1 rad/s and meets
+    # both from every side)
+    assert rms[0] < min(rms[1], rms[2])
+    if motion != "yaw":
+        assert rms[1] < rms[2] and err[1] < err[2]
+    # the known forces are cancelled, so settling barely moves (ours 4.1-6.0 s, the paper's 6.4-11 s)
+    assert all(s is not None and abs(s - settle[0]) < 0.5 for s in settle)
+
+
+@pytest.mark.parametrize("motion", ["surge", "sway", "yaw"])
+def test_table2_realistic_variant_grows_with_the_environment(result, motion):
+    records, _ = result
+    rms = _table2(records, "realistic", motion, "tracking_rms_pct")
+    err = _table2(records, "realistic", motion, "steady_error_pct")
+    assert rms[0] < rms[1] < rms[2], rms
+    assert err[0] < err[1] and err[0] < err[2]
+    # unknown wind: the paper's 2 % band is not held (its realistic counterpart is not in the paper)
+    assert _table2(records, "realistic", motion, "settling_time_s")[2] is None
+
+
+def test_table2_sliding_condition(result):
+    records, _ = result
+    surge = [r for r in records if r["scenario"] == "seed001_table2" and r["motion"] == "surge"]
+    for r in surge:
+        # S(0) = -4.6 m/s: it reaches the boundary layer |S| = 1 in (4.6 - 1)/eta = 3.6 s, inside |S0|/eta
+        assert r["reaching_time_s"] <= r["reaching_bound_s"]
+        if r["variant"] == "paper":
+            assert r["sliding_condition_share"] > 0.95
+            assert r["reaching_time_s"] == pytest.approx(3.6, abs=0.05)
+
+
+def test_seed000_steady_error_within_one_percent(result):
+    records, _ = result
+    auv = {r["motion"]: r for r in records if r["scenario"] == "seed000"}
+    assert auv["surge"]["steady_error_pct"] <= 1.0 and auv["roll_rate"]["steady_error_pct"] <= 1.0
+
+
+def test_seed002_ga_sets_side_by_side(result):
+    records, _ = result
+    dps = {r["gains"]: r for r in records if r["scenario"] == "seed002_dps"}
+    assert {"mu_asv_ga1", "mu_asv_ga2", "mu_asv_tuned"} <= set(dps)
+    for ga in ("mu_asv_ga1", "mu_asv_ga2"):
+        for k in ("rms_distance_m", "rms_heading_deg", "chatter_us"):
+            assert dps["mu_asv_tuned"][k] < dps[ga][k]
+
+
+def test_cli_json_records_and_plots(tmp_path, capsys):
+    assert main(["evaluate", "--json", "--plot", str(tmp_path)]) == 0
+    records = json.loads(capsys.readouterr().out)
+    table2 = [r for r in records if r["scenario"] == "seed001_table2"]
+    assert len(table2) == 2 * 3 * 3
+    for r in table2:
+        assert {"scenario", "condition", "motion", "steady_error_pct", "settling_time_s", "overshoot_pct",
+                "sliding_condition_share", "paper"} <= set(r)
+        assert set(r["paper"]) == {"steady_error_pct", "settling_time_s", "overshoot_pct"}
+    calm_surge = next(r for r in table2 if r["condition"] == "no environment" and r["motion"] == "surge")
+    assert calm_surge["paper"] == {"steady_error_pct": 0.12, "settling_time_s": 8.5, "overshoot_pct": 0.0}
+    for name in ("seed001_paper.png", "seed001_realistic.png", "seed000_auv.png", "seed002_dps.png"):
+        assert (tmp_path / name).stat().st_size > 10_000

@@ -1,0 +1,77 @@
+"""sitl tune: NSGA-II wiring on a problem with a known answer, and a small real search."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from companion.config.controller import Controller
+from companion.config.identified import load_identified
+from companion.config.mission import parse_mission
+from companion.config.schema import load_yaml_file, parse_section
+from companion.config.vehicle import load_vehicle, vehicle_path
+from sitl.closed_loop import run_closed_loop
+from sitl.dps_batch import GAIN_NAMES, DpsScenario
+from sitl.tune import bench, controller_yaml, dominates, tune
+
+TARGET_LOG10 = {"k1": -2.0, "alpha1_mm_s": 0.5, "s11_s": 0.2, "s12_s2": -1.0, "alpha2_rad_s": -0.5, "s21_per_s": 0.3}
+
+
+def _known_front(gains):
+    """Pareto set: every gain at its target, log10(k2) anywhere in [0, 1]."""
+    rest = sum((np.log10(gains[k]) - v) ** 2 for k, v in TARGET_LOG10.items())
+    lk2 = np.log10(gains["k2"])
+    return np.column_stack([lk2 ** 2 + rest, (lk2 - 1.0) ** 2 + rest, rest])
+
+
+def test_finds_a_known_pareto_set_and_is_reproducible():
+    a = tune(None, None, population=40, generations=60, seed=7, progress=False, evaluate=_known_front)
+    for g in a.gains:
+        for k, v in TARGET_LOG10.items():
+            assert math.log10(getattr(g, k)) == pytest.approx(v, abs=0.15), k
+        assert -0.1 <= math.log10(g.k2) <= 1.1
+    spread = [math.log10(g.k2) for g in a.gains]
+    assert max(spread) - min(spread) > 0.7          # the whole front, not one point of it
+    b = tune(None, None, population=40, generations=60, seed=7, progress=False, evaluate=_known_front)
+    assert np.array_equal(a.objectives, b.objectives)
+
+
+def test_dominates():
+    assert dominates(np.array([1.0, 2.0, 3.0]), np.array([1.0, 2.5, 3.0]))
+    assert not dominates(np.array([1.0, 2.0, 3.0]), np.array([1.0, 2.0, 3.0]))
+    assert not dominates(np.array([0.5, 2.0, 3.1]), np.array([1.0, 2.0, 3.0]))
+
+
+@pytest.fixture(scope="module")
+def vehicles():
+    return load_vehicle("mu_asv"), load_identified(vehicle_path("mu_asv_identified"))
+
+
+def test_small_search_dominates_the_papers_sets_and_writes_a_runnable_file(vehicles, tmp_path):
+    plant, model = vehicles
+    sc = DpsScenario()
+    r = tune(plant, model, sc, population=24, generations=4, seed=1, progress=False)
+    assert set(r.paper) == {"mu_asv_ga1", "mu_asv_ga2"}
+    assert r.dominated["mu_asv_ga1"] and r.dominated["mu_asv_ga2"]
+    # the written set, re-evaluated, dominates both on the scenario's sea
+    own = r.verification[sc.seed]
+    assert dominates(own["chosen"], own["mu_asv_ga1"]) and dominates(own["chosen"], own["mu_asv_ga2"])
+    p = tmp_path / "tuned.yaml"
+    p.write_text(controller_yaml(r, sc, 1, 24))
+    cfg = parse_section(Controller, load_yaml_file(p), p)
+    assert cfg.station.law == "seed002"
+    assert all(getattr(cfg.station.seed002, k) == getattr(r.gains[r.chosen], k) for k in GAIN_NAMES)
+    # the companion's pipeline runs the file and reproduces the quoted distance objective (to
+    # round-off amplified by the closed loop's sensitivity: the batch uses numpy's sin/cos)
+    mission = parse_mission({"name": "hold", "steps": [{"duration_s": 60, "north_m": 0, "east_m": 0,
+                                                        "heading_deg": 0}]}, "test")
+    tr = run_closed_loop(plant, model, cfg, mission, sc.environment, seed=sc.seed,
+                         initial_state=[-3, 0, math.radians(15), 0, 0, 0, 0, 0], plant_dt_s=sc.plant_dt_s)
+    d = np.hypot(tr.state[:, 0], tr.state[:, 1])
+    assert np.sqrt(np.mean(d ** 2)) == pytest.approx(own["chosen"][0], rel=1e-4)
+
+
+def test_bench_record(vehicles):
+    plant, model = vehicles
+    rec = bench(plant, model, DpsScenario(duration_s=5.0), candidates=20, repeats=1, one_by_one=1)
+    assert rec["candidates"] == 20 and rec["seconds_per_generation"] > 0 and rec["speedup_vs_one_by_one"] > 0
