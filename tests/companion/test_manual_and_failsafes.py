@@ -227,9 +227,6 @@ def test_link_drop_releases_and_resumes(tmp_path):
     assert driving_again
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: with 20 % loss and 100 ms delay the mu_asv keeps its "
-                   "position (p95 ~1.8 m) but its heading loop loses the bow into the wind (p95 > 60 deg); "
-                   "the yaw loop needs delay-robust tuning (issue 5 left open)")
 def test_station_keeping_under_loss_and_delay(tmp_path):
     speedup = 5.0
     with SitlProcess("--wind", "10,0", "--waves", "0.3", vehicle="mu_asv", speedup=speedup,
