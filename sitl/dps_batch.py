@@ -59,6 +59,8 @@ class DpsResult:
     t: np.ndarray | None = None           # (ticks,), when traces were asked for
     state: np.ndarray | None = None       # (ticks, 8, N)
     pwm: np.ndarray | None = None         # (ticks, N, n_actuators)
+    sigma1: np.ndarray | None = None      # (ticks, N) distance surface, mm s, at each tick's start
+    sigma2: np.ndarray | None = None      # (ticks, N) heading surface, rad/s
 
 
 def gains_array(sets: list[Seed002Dps]) -> dict[str, np.ndarray]:
@@ -84,18 +86,19 @@ def run_dps_batch(plant: Vehicle, model: IdentifiedVehicle, gains: dict[str, np.
     sum_h2 = np.zeros(n)
     sum_dpwm = np.zeros(n)
     prev_pwm = np.full((n, len(alloc.names)), PWM_NEUTRAL_US)
-    ts, xs, ps = [], [], []
+    ts, xs, ps, s1s, s2s = [], [], [], [], []
     for k in range(ticks):
         x = batch.state
         psi = x[HEADING]
         c, s = np.cos(psi), np.sin(psi)
         e_x = c * x[NORTH] + s * x[EAST]            # along-hull offset from the point (hold at 0, 0)
-        u1, integral, _ = distance_smc(e_x, x[SURGE], integral, surge.e_positive_per_gain, surge.tau_positive_s,
+        u1, integral, sigma1 = distance_smc(e_x, x[SURGE], integral, surge.e_positive_per_gain, surge.tau_positive_s,
                                        surge.e_negative_per_gain, surge.tau_negative_s, gains["k1"],
                                        gains["alpha1_mm_s"], gains["s11_s"], gains["s12_s2"], dt)
         cmd = {"surge": u1}
+        sigma2 = np.zeros(n)
         if has_yaw:
-            cmd["yaw"], _ = heading_smc(psi - hold_heading, x[YAW_RATE], gains["k2"], gains["alpha2_rad_s"],
+            cmd["yaw"], sigma2 = heading_smc(psi - hold_heading, x[YAW_RATE], gains["k2"], gains["alpha2_rad_s"],
                                         gains["s21_per_s"])
         pwm = np.clip(PWM_NEUTRAL_US + alloc.offsets_us(cmd), 1100.0, 1900.0)
         for _ in range(substeps):
@@ -107,6 +110,8 @@ def run_dps_batch(plant: Vehicle, model: IdentifiedVehicle, gains: dict[str, np.
             sum_dpwm += np.mean(np.abs(pwm - prev_pwm), axis=1)
         prev_pwm = pwm
         if traces:
+            s1s.append(sigma1)
+            s2s.append(sigma2)
             ts.append(batch.time_s)
             xs.append(x.copy())
             ps.append(pwm.copy())
@@ -117,4 +122,4 @@ def run_dps_batch(plant: Vehicle, model: IdentifiedVehicle, gains: dict[str, np.
         v[bad | ~np.isfinite(v)] = 1e6        # a diverged candidate is dominated by everything
     if not traces:
         return DpsResult(objectives)
-    return DpsResult(objectives, np.array(ts), np.array(xs), np.array(ps))
+    return DpsResult(objectives, np.array(ts), np.array(xs), np.array(ps), np.array(s1s), np.array(s2s))

@@ -38,6 +38,8 @@ DEFINITIONS = {
     "sliding_condition_share": "share of the time outside the boundary layer (|S| > phi) where S dS/dt <= -eta |S| "
                                "held (numerical dS/dt, 2 % of eta allowed)",
     "reaching_time_s": "first time |S| <= phi; reaching_bound_s = |S(0)| / eta, the condition's bound to S = 0",
+    "seed002_dps": "RMS over the 60 s run, p95 over its last 30 s; chatter = mean |PWM change| per tick over the "
+                   "thrusters; eqs. (16)-(17) have no eta, so their check is S dS/dt <= 0 outside |S| > alpha",
 }
 
 CONDITIONS = {
@@ -127,6 +129,7 @@ def _step_record(scenario: str, condition: str, motion: str, run: Run, variant: 
         "reaching_time_s": round(sc.reaching_time_s, 2) if math.isfinite(sc.reaching_time_s) else None,
         "reaching_bound_s": round(sc.reaching_bound_s, 2),
         "paper": paper or {},
+        "definitions": {k: DEFINITIONS[k] for k in ("steady_error_pct", "settling_time_s", "overshoot_pct")},
     })
     return rec
 
@@ -166,17 +169,25 @@ def seed002_records(traces: dict | None = None) -> list[dict]:
         traces["seed002"] = (names, res)
     out = []
     tail = res.t >= 0.5 * res.t[-1]
+    t_tick = res.t - 1.0 / scenario.rate_hz          # the surfaces are taken at each tick's start
     for i, name in enumerate(names):
+        g = load_controller(name).station.seed002
         d = np.hypot(res.state[:, 0, i], res.state[:, 1, i])
         h = np.degrees(np.abs((res.state[:, 2, i] - math.radians(scenario.hold_heading_deg) + math.pi)
                               % (2 * math.pi) - math.pi))
-        out.append({"scenario": "seed002_dps", "condition": scenario.describe(), "motion": "station keeping",
-                    "gains": name, "rms_distance_m": round(float(res.objectives["rms_distance_m"][i]), 3),
-                    "rms_heading_deg": round(float(res.objectives["rms_heading_deg"][i]), 2),
-                    "chatter_us": round(float(res.objectives["chatter_us"][i]), 2),
-                    "p95_distance_last_30s_m": round(float(np.percentile(d[tail], 95)), 3),
-                    "p95_heading_last_30s_deg": round(float(np.percentile(h[tail], 95)), 2),
-                    "paper": {"GA1": "favours position", "GA2": "favours heading"}.get(name[-3:].upper(), {})})
+        paper = {"GA1": "favours position", "GA2": "favours heading"}.get(name[-3:].upper(), "")
+        # eq. (16)-(17) have no eta: the check is the weakest sliding condition, S dS/dt <= 0
+        for motion, err, unit, sigma, alpha in (("distance", d, "m", res.sigma1[:, i], g.alpha1_mm_s),
+                                                 ("heading", h, "deg", res.sigma2[:, i], g.alpha2_rad_s)):
+            sc = sliding_condition(t_tick, sigma, 0.0, alpha)
+            key = "rms_distance_m" if motion == "distance" else "rms_heading_deg"
+            out.append({"scenario": "seed002_dps", "condition": scenario.describe(), "motion": motion,
+                        "gains": name, f"rms_error_{unit}": round(float(res.objectives[key][i]), 3),
+                        f"p95_error_last_30s_{unit}": round(float(np.percentile(err[tail], 95)), 3),
+                        "chatter_us": round(float(res.objectives["chatter_us"][i]), 2),
+                        "sliding_condition_share": round(sc.share_held, 4),
+                        "reaching_time_s": round(sc.reaching_time_s, 2) if math.isfinite(sc.reaching_time_s) else None,
+                        "paper": {"note": paper} if paper else {}})
     return out
 
 
@@ -211,10 +222,16 @@ def text_report(records: list[dict]) -> str:
     dps = [r for r in records if r["scenario"] == "seed002_dps"]
     if dps:
         lines.append(f"Seed 002 simple DPS (mu_asv): {dps[0]['condition']}")
-        lines.append(f"  {'gains':<14} {'rms dist m':>10} {'rms hdg deg':>11} {'chatter us':>10} {'p95 dist m':>10} {'p95 hdg deg':>11}")
+        lines.append(f"  {'gains':<14} {'rms dist m':>10} {'p95 m':>7} {'rms hdg deg':>11} {'p95 deg':>8} "
+                     f"{'chatter us':>10} {'sliding d/h':>12}")
+        by = {}
         for r in dps:
-            lines.append(f"  {r['gains']:<14} {r['rms_distance_m']:>10.3f} {r['rms_heading_deg']:>11.2f} "
-                         f"{r['chatter_us']:>10.2f} {r['p95_distance_last_30s_m']:>10.3f} {r['p95_heading_last_30s_deg']:>11.2f}")
+            by.setdefault(r["gains"], {})[r["motion"]] = r
+        for name, m in by.items():
+            dd, hh = m["distance"], m["heading"]
+            lines.append(f"  {name:<14} {dd['rms_error_m']:>10.3f} {dd['p95_error_last_30s_m']:>7.3f} "
+                         f"{hh['rms_error_deg']:>11.2f} {hh['p95_error_last_30s_deg']:>8.2f} {dd['chatter_us']:>10.2f} "
+                         f"{dd['sliding_condition_share']:>5.2f}/{hh['sliding_condition_share']:.2f}")
     return "\n".join(lines)
 
 

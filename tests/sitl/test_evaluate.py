@@ -73,11 +73,14 @@ def test_seed000_steady_error_within_one_percent(result):
 
 def test_seed002_ga_sets_side_by_side(result):
     records, _ = result
-    dps = {r["gains"]: r for r in records if r["scenario"] == "seed002_dps"}
-    assert {"mu_asv_ga1", "mu_asv_ga2", "mu_asv_tuned"} <= set(dps)
+    dps = {(r["gains"], r["motion"]): r for r in records if r["scenario"] == "seed002_dps"}
+    assert {g for g, _ in dps} == {"mu_asv_ga1", "mu_asv_ga2", "mu_asv_tuned"}
     for ga in ("mu_asv_ga1", "mu_asv_ga2"):
-        for k in ("rms_distance_m", "rms_heading_deg", "chatter_us"):
-            assert dps["mu_asv_tuned"][k] < dps[ga][k]
+        for motion, k in (("distance", "rms_error_m"), ("heading", "rms_error_deg"), ("distance", "chatter_us")):
+            assert dps[("mu_asv_tuned", motion)][k] < dps[(ga, motion)][k]
+        # in our plant both paper sets end in a heading limit cycle (the bow thruster is driven bang-bang)
+        assert dps[(ga, "heading")]["rms_error_deg"] > 30.0
+    assert dps[("mu_asv_tuned", "heading")]["p95_error_last_30s_deg"] < 10.0
 
 
 def test_cli_json_records_and_plots(tmp_path, capsys):
@@ -89,6 +92,7 @@ def test_cli_json_records_and_plots(tmp_path, capsys):
         assert {"scenario", "condition", "motion", "steady_error_pct", "settling_time_s", "overshoot_pct",
                 "sliding_condition_share", "paper"} <= set(r)
         assert set(r["paper"]) == {"steady_error_pct", "settling_time_s", "overshoot_pct"}
+        assert "2 %" in r["definitions"]["settling_time_s"] and "25 %" in r["definitions"]["steady_error_pct"]
     calm_surge = next(r for r in table2 if r["condition"] == "no environment" and r["motion"] == "surge")
     assert calm_surge["paper"] == {"steady_error_pct": 0.12, "settling_time_s": 8.5, "overshoot_pct": 0.0}
     for name in ("seed001_paper.png", "seed001_realistic.png", "seed000_auv.png", "seed002_dps.png"):

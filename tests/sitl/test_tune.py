@@ -75,3 +75,31 @@ def test_bench_record(vehicles):
     plant, model = vehicles
     rec = bench(plant, model, DpsScenario(duration_s=5.0), candidates=20, repeats=1, one_by_one=1)
     assert rec["candidates"] == 20 and rec["seconds_per_generation"] > 0 and rec["speedup_vs_one_by_one"] > 0
+
+
+def test_finds_the_known_best_heading_gain_on_the_vessel(vehicles):
+    """One free gain on the real batch: S21 of eq. (17), turning the mu_asv 30 deg in calm water.
+    The answer is known from a dense grid (too small: the bow thruster stays in its dead band;
+    too large: bang-bang overshoot); the search must land on it."""
+    from companion.config.controller import load_controller
+    from sitl.dps_batch import gains_array, run_dps_batch
+    from sitl.environment import EnvironmentConfig
+    plant, model = vehicles
+    sc = DpsScenario(duration_s=20.0, environment=EnvironmentConfig(), start_north_m=0.0, start_heading_deg=30.0)
+    base = load_controller("mu_asv_tuned").station.seed002
+
+    def heading_only(gains):
+        n = len(gains["s21_per_s"])
+        g = gains_array([base] * n)
+        g["s21_per_s"] = gains["s21_per_s"]
+        h = run_dps_batch(plant, model, g, sc).objectives["rms_heading_deg"]
+        return np.column_stack([h, h, h])
+
+    grid = np.logspace(-2, 1.5, 150)
+    h_grid = heading_only({"s21_per_s": grid})[:, 0]
+    best_s21, best_h = grid[np.argmin(h_grid)], h_grid.min()
+    assert 0.5 < best_s21 < 5.0 and best_h < 10.0       # an interior optimum, well below the 30 deg start
+    r = tune(None, None, population=16, generations=10, seed=3, progress=False, evaluate=heading_only)
+    i = int(np.argmin(r.objectives[:, 0]))
+    assert r.objectives[i, 0] <= best_h * 1.02
+    assert r.gains[i].s21_per_s == pytest.approx(best_s21, rel=0.25)
