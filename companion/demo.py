@@ -4,7 +4,6 @@ and waves), then a report table and PNGs of the responses and the track."""
 from __future__ import annotations
 
 import dataclasses
-
 import json
 import math
 import re

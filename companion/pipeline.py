@@ -7,9 +7,9 @@ from dataclasses import replace
 
 from companion.allocation import ForceAllocator, PatternAllocator
 from companion.config.controller import Controller
-from companion.config.schema import ConfigError
 from companion.config.identified import IdentifiedVehicle
 from companion.config.mission import Mission
+from companion.config.schema import ConfigError
 from companion.config.vehicle import Vehicle
 from companion.estimation import NavEstimate
 from companion.guidance import MissionProgress, mission_setpoint

@@ -179,9 +179,10 @@ def _seed002_dps(m: FirstOrderModel, g, nav, sp, internal, dt):
     ints = dict(internal.integrals)
     e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
     s = m.vehicle.surge
-    u1, ints["distance_mm_s"], sigma1 = seed002.distance_smc(
+    u1, z, sigma1 = seed002.distance_smc(
         e_x, nav.surge_m_s, ints["distance_mm_s"], s.e_positive_per_gain, s.tau_positive_s, s.e_negative_per_gain,
         s.tau_negative_s, g.k1, g.alpha1_mm_s, g.s11_s, g.s12_s2, dt)
+    ints["distance_mm_s"] = float(z)
     gains = {"surge": float(u1)}
     diag = {"distance_e": float(e_x), "distance_sigma": float(sigma1)}
     if sp.heading_rad is not None and m.vehicle.yaw is not None:

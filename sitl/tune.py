@@ -190,9 +190,10 @@ def plot_front(result: TuneResult, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 5))
     sc = ax.scatter(f[:, 0], f[:, 1], c=f[:, 2], cmap="viridis", s=18, label="Pareto front")
     fig.colorbar(sc, ax=ax, label="PWM chatter (us/tick)")
-    for name, p in result.paper.items():
+    for k, (name, p) in enumerate(result.paper.items()):
         ax.scatter([p[0]], [p[1]], marker="X", s=90, color="red")
-        ax.annotate(f"{name[-3:].upper()} ({p[2]:.1f} us)", (p[0], p[1]), textcoords="offset points", xytext=(6, 4))
+        ax.annotate(f"{name[-3:].upper()} ({p[2]:.1f} us)", (p[0], p[1]), textcoords="offset points",
+                    xytext=(-70, 8 - 20 * k))
     c = f[result.chosen]
     ax.scatter([c[0]], [c[1]], marker="*", s=200, color="black", label="chosen")
     ax.set_xlabel("RMS distance from the point (m)")
@@ -200,7 +201,7 @@ def plot_front(result: TuneResult, path: Path) -> None:
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_title("mu_asv station keeping: NSGA-II front, seed 002's GA1/GA2")
-    ax.legend(loc="upper right")
+    ax.legend(loc="center right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
