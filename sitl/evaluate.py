@@ -235,6 +235,14 @@ def text_report(records: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def plot(runs: dict, directory: Path) -> list[Path]:
     import matplotlib
     matplotlib.use("Agg")
@@ -255,11 +263,7 @@ def plot(runs: dict, directory: Path) -> list[Path]:
         axes[-1].set_xlabel("time (s)")
         fig.suptitle(f"Seed 001 touristant SMC, {variant} variant (controller "
                      f"{'knows' if variant == 'paper' else 'does not know'} wind and waves)")
-        fig.tight_layout()
-        p = directory / f"seed001_{variant}.png"
-        fig.savefig(p, dpi=100)
-        plt.close(fig)
-        written.append(p)
+        written.append(_save(fig, directory / f"seed001_{variant}.png"))
     run = runs["seed000"]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     axes[0].plot(run.t, run.response["surge"])
@@ -270,11 +274,7 @@ def plot(runs: dict, directory: Path) -> list[Path]:
     axes[1].set_ylabel("p (deg/s)")
     axes[1].set_xlabel("time (s)")
     fig.suptitle("Seed 000 auv_2dof: surge and roll-rate SMC")
-    fig.tight_layout()
-    p = directory / "seed000_auv.png"
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    written.append(p)
+    written.append(_save(fig, directory / "seed000_auv.png"))
     names, res = runs["seed002"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 5))
     for i, name in enumerate(names):
@@ -290,11 +290,7 @@ def plot(runs: dict, directory: Path) -> list[Path]:
     ax2.set_ylabel("heading (deg)")
     ax2.set_title("heading (hold 0)")
     fig.suptitle("Seed 002 simple DPS on the mu_asv, wind 10 m/s, Hs 0.3 m")
-    fig.tight_layout()
-    p = directory / "seed002_dps.png"
-    fig.savefig(p, dpi=100)
-    plt.close(fig)
-    written.append(p)
+    written.append(_save(fig, directory / "seed002_dps.png"))
     return written
 
 

@@ -81,22 +81,43 @@ class LinuxJoystick:
 
 
 class PygameJoystick:
-    """For platforms without /dev/input/js*: the first joystick pygame finds (needs pygame)."""
+    """For platforms without /dev/input/js*: joystick ``index`` as SDL (through pygame) finds it.
+
+    SDL reports unplugging and plugging as events; a press is taken from JOYBUTTONDOWN, so a
+    click shorter than a tick still counts.  The onboard computer has no display, and SDL's
+    event pump needs a video driver: the dummy one unless the environment names another."""
 
     def __init__(self, clock, index: int = 0):
+        os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")   # stdout belongs to the companion's report
         import pygame  # optional dependency: only for this source
-        self.pygame, self.clock = pygame, clock
-        pygame.init()
+        self.pygame, self.clock, self.index = pygame, clock, index
+        pygame.display.init()
         pygame.joystick.init()
-        self.js = pygame.joystick.Joystick(index) if pygame.joystick.get_count() > index else None
+        self.js = None
+        self._pressed: set[int] = set()
+        self._open()
+
+    def _open(self) -> None:
+        if self.js is None and self.pygame.joystick.get_count() > self.index:
+            self.js = self.pygame.joystick.Joystick(self.index)
+            log.info("joystick: %s", self.js.get_name())
 
     def poll(self) -> StickState:
-        self.pygame.event.pump()
+        pg = self.pygame
+        for ev in pg.event.get():
+            if ev.type == pg.JOYDEVICEREMOVED and self.js is not None and ev.instance_id == self.js.get_instance_id():
+                self.js = None
+                self._pressed.clear()
+            elif ev.type == pg.JOYBUTTONDOWN and self.js is not None and ev.instance_id == self.js.get_instance_id():
+                self._pressed.add(ev.button)
+        self._open()
         if self.js is None:
             return StickState(connected=False)
         axes = {i: self.js.get_axis(i) for i in range(self.js.get_numaxes())}
         buttons = frozenset(i for i in range(self.js.get_numbuttons()) if self.js.get_button(i))
-        return StickState(axes, buttons, self.clock.now(), True)
+        pressed, self._pressed = frozenset(self._pressed), set()
+        return StickState(axes, buttons, self.clock.now(), True, pressed)
 
 
 class MavlinkManualControl:
