@@ -20,7 +20,7 @@ from companion.frames import ned_to_body
 from companion.guidance import Setpoint
 from companion.vehicle_model import FirstOrderModel, PhysicalModel
 
-LOOPS = ("surge", "yaw_rate", "roll_rate", "along", "lateral", "distance_mm_s")
+LOOPS = ("surge", "yaw_rate", "roll_rate", "along", "lateral", "distance_mm_s", "heading")
 
 
 @dataclass(frozen=True)
@@ -83,10 +83,12 @@ def control(profile: str, model, cfg: Controller, nav: NavEstimate, sp: Setpoint
     return _physical(profile, model, cfg, nav, sp, internal, dt)
 
 
-def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint) -> float:
+def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint, ints: dict[str, float], dt: float) -> float:
     from math import radians
-    return heading_to_yaw_rate(nav.heading_rad, sp.heading_rad, cfg.heading.gain_per_s,
-                               radians(cfg.heading.max_yaw_rate_deg_s))
+    h = cfg.heading
+    r_d, ints["heading"] = heading_to_yaw_rate(nav.heading_rad, sp.heading_rad, h.gain_per_s,
+                                               radians(h.max_yaw_rate_deg_s), ints["heading"], h.integral_per_s, dt)
+    return r_d
 
 
 def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
@@ -120,7 +122,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         _diag(diag, "surge", d, ref)
         dofs.append("X")
     if sp.heading_rad is not None and "yaw" in m.vehicle.dofs:
-        r_d = _yaw_rate_setpoint(cfg, nav, sp)
+        r_d = _yaw_rate_setpoint(cfg, nav, sp, ints, dt)
         f = m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r)
         n_cmd, ints["yaw_rate"], d = rate_smc(r, r_d, f, m.t5, cfg.yaw_rate, ints["yaw_rate"], dt,
                                               limit=_limit(internal, "N"))
@@ -162,7 +164,7 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         _diag(diag, "surge", d, ref)
     yaw_sign = internal.yaw_sign
     if sp.heading_rad is not None and m.vehicle.yaw is not None:
-        r_d = _yaw_rate_setpoint(cfg, nav, sp)
+        r_d = _yaw_rate_setpoint(cfg, nav, sp, ints, dt)
         if abs(r_d) > 1e-3:
             yaw_sign = 1.0 if r_d > 0 else -1.0
         e_gain, tau = m.gain_and_tau("yaw", yaw_sign)

@@ -37,6 +37,10 @@ class SmcGains:
 class HeadingLoop:
     gain_per_s: float = number(0.01, 20.0, default=0.5, doc="yaw-rate set-point per radian of heading error")
     max_yaw_rate_deg_s: float = number(0.1, 360.0, default=20.0)
+    integral_per_s: float = number(0.0, 10.0, default=0.0,
+                                   doc="integral of the heading error added to the yaw-rate set-point (1/s^2 "
+                                       "per rad s): holds a heading against a steady moment; frozen while "
+                                       "the set-point is saturated, bounded to the maximum rate")
 
 
 @dataclass(frozen=True, kw_only=True)

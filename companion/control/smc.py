@@ -85,7 +85,14 @@ def position_smc(e: float, e_dot: float, f: float, b: float, g: PositionSmc, int
     return u_eq + u_sw, new_integral, SmcDiagnostics(e, sigma, u_eq, u_sw, k, new_integral)
 
 
-def heading_to_yaw_rate(heading: float, heading_d: float, gain_per_s: float, max_rate: float) -> float:
-    """Outer heading loop: a saturated proportional yaw-rate set-point for the inner rate SMC."""
-    r = gain_per_s * wrap_pi(heading_d - heading)
-    return max(-max_rate, min(max_rate, r))
+def heading_to_yaw_rate(heading: float, heading_d: float, gain_per_s: float, max_rate: float,
+                        integral: float = 0.0, integral_per_s: float = 0.0, dt: float = 0.0) -> tuple[float, float]:
+    """Outer heading loop: a saturated PI yaw-rate set-point for the inner rate SMC.
+    Returns (r_d, new integral of the heading error, rad s); |ki integral| <= max_rate."""
+    e = wrap_pi(heading_d - heading)
+    r = gain_per_s * e + integral_per_s * integral
+    r_sat = max(-max_rate, min(max_rate, r))
+    if integral_per_s > 0.0 and r_sat == r:
+        bound = max_rate / integral_per_s
+        integral = max(-bound, min(bound, integral + e * dt))
+    return r_sat, integral

@@ -15,15 +15,16 @@ source: >
   expected disturbances: K = eta m11 = 20 N against ~8 N of wind and wave drift at 10 m/s
   and Hs 0.3 m.
   Yaw, built for a lossy, slow link (tests: 20 % loss and 100 ms each way): held into the
-  wind the hull is weathervane-unstable, so the rate loop needs authority (K = eta m33 = 31 N m)
-  and a slope K/phi = 19 N m s/rad, but no more: the former 25 N m s/rad with an integral
-  oscillated and lost the heading beyond 60 deg with 0.2 s of loop delay.  A weak integral
-  (0.1/s: 0.3/s already loses 19 deg with the delay) only for the wind's steady moment off the
-  wind (30 deg off at 0.3 m/s: mean error 1-2 deg; none: 24 deg), and an outer heading gain of
-  0.5/s.  Lockstep delay harness (20 % loss, 100 ms each way): p95 1.0 deg, 0.5 m.
+  wind the hull is weathervane-unstable, so the rate loop needs authority (K = eta m33 = 23 N m)
+  and a slope K/phi = 14 N m s/rad, but no more: the former 25 N m s/rad with a rate integral
+  oscillated and lost the heading beyond 60 deg with 0.2 s of loop delay.  No integral in the
+  rate loop (even 0.1/s there loses 32 deg at 160 ms each way); the steady wind moment off the
+  wind is taken by a slow integral in the heading loop instead (30 deg off the wind at 0.3 m/s:
+  mean error 0-3 deg, none: 24 deg).  Lockstep delay harness, 20 % loss each way, p95 heading:
+  0.5 deg without delay, 1.7 deg at 100 ms each way, 5 deg at 160 ms, 20 deg at 200 ms.
 surge: {eta: 0.4, phi: 0.2, integral_per_s: 0.3, reference_time_constant_s: 8, measurement_filter_s: 2}
-yaw_rate: {eta: 4.0, phi: 1.6, boundary: sat, integral_per_s: 0.1}
-heading: {gain_per_s: 0.5, max_yaw_rate_deg_s: 20}
+yaw_rate: {eta: 3.0, phi: 1.6, boundary: sat, integral_per_s: 0.0}
+heading: {gain_per_s: 0.5, integral_per_s: 0.08, max_yaw_rate_deg_s: 20}
 station:
   along: {s11: 4.0, s12: 4.0, eta: 0.3, alpha: 0.3}
   lateral: {s11: 4.0, s12: 4.0, eta: 0.3, alpha: 0.3}

@@ -73,5 +73,13 @@ def test_position_smc_sliding_dynamics_are_the_chosen_polynomial():
 
 def test_heading_loop():
     # the outer loop wraps: from 350 deg to 10 deg is +20 deg, not -340
-    assert heading_to_yaw_rate(math.radians(350), math.radians(10), 0.5, 1.0) == pytest.approx(0.5 * math.radians(20))
-    assert heading_to_yaw_rate(0.0, math.radians(170), 5.0, 0.3) == 0.3
+    assert heading_to_yaw_rate(math.radians(350), math.radians(10), 0.5, 1.0)[0] == pytest.approx(0.5 * math.radians(20))
+    assert heading_to_yaw_rate(0.0, math.radians(170), 5.0, 0.3)[0] == 0.3
+    # PI: the integral adds ki * int(e); it is frozen while the set-point saturates, and bounded
+    e = math.radians(10)
+    r, z = heading_to_yaw_rate(0.0, e, 0.5, 1.0, 2.0, 0.1, 0.02)
+    assert r == pytest.approx(0.5 * e + 0.1 * 2.0) and z == pytest.approx(2.0 + e * 0.02)
+    r, z = heading_to_yaw_rate(0.0, math.radians(170), 5.0, 0.3, 1.0, 0.1, 0.02)
+    assert r == 0.3 and z == 1.0
+    _, z = heading_to_yaw_rate(0.0, e, 0.01, 1.0, 9.9, 0.1, 1.0)
+    assert z == pytest.approx(1.0 / 0.1)                # |ki z| <= the maximum rate
