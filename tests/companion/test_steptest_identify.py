@@ -39,11 +39,13 @@ def test_synthetic_step_log_identified_within_1_percent(tmp_path):
 @pytest.mark.integration
 @pytest.mark.slow
 def test_steptest_identify_round_trip_on_the_sitl(tmp_path):
-    with SitlProcess(vehicle="mu_asv", speedup=10.0, endpoints=("tcpin:127.0.0.1:0",)) as sitl:
+    # 5x, not 10x: the step tests abort on any fault by design, and over their 900 s a stall of
+    # this shared machine longer than 0.5 s / speedup looks like stale attitude (it did at 10x)
+    with SitlProcess(vehicle="mu_asv", speedup=5.0, endpoints=("tcpin:127.0.0.1:0",)) as sitl:
         r = subprocess.run([sys.executable, "-m", "companion.cli", "steptest", "--connect",
                             f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--log", str(tmp_path / "log"),
-                            "--clock", "vehicle", "--speedup", "10", "--arm", "--overrun-periods", "100"],
-                           capture_output=True, text=True, timeout=200)
+                            "--clock", "vehicle", "--speedup", "5", "--arm", "--overrun-periods", "100"],
+                           capture_output=True, text=True, timeout=400)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "ident.yaml"
     r = subprocess.run([sys.executable, "-m", "companion.cli", "identify", str(tmp_path / "log"), "--vehicle", "mu_asv",
