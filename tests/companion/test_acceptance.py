@@ -109,3 +109,22 @@ def test_drives_over_serial_pty_and_udp(tmp_path, connect):
     t, u = run.truth_in("surge", "surge")
     print(connect, "surge mean", np.mean(u[t > 45]))
     assert abs(np.mean(u[t > 45]) / 2.0 - 1.0) <= 0.01
+
+
+def test_tuned_seed002_dps_runs_on_the_identified_boat_and_beats_ga1(tmp_path):
+    """The set `sitl tune` wrote, run by `companion run` on the identified first-order vehicle
+    file against the SITL, next to the paper's GA1: seed 002's simple DPS (no lateral control,
+    so the boat drifts a little across the wind) holds it near the point, bow to the wind."""
+    p95 = {}
+    for name in ("mu_asv_tuned", "mu_asv_ga1"):
+        (tmp_path / name).mkdir()
+        run = run_mission(tmp_path / name, plant="mu_asv", model=f"{VEH}/mu_asv_identified.yaml", controller=name,
+                          steps=[{"name": "hold", "duration_s": 120, "hold": "here", "heading_deg": 0}],
+                          sitl_args=SEA)
+        assert run.returncode == 0, run.stderr
+        d, herr = _hold(run)
+        p95[name] = (np.percentile(d, 95), np.percentile(herr, 95))
+    print("seed 002 DPS p95 (m, deg):", p95)
+    tuned, ga1 = p95["mu_asv_tuned"], p95["mu_asv_ga1"]
+    assert tuned[0] <= 3.5 and tuned[1] <= 10.0           # measured 2.2-2.6 m, 4.6-6.1 deg
+    assert tuned[0] < ga1[0] and tuned[1] < ga1[1]
