@@ -155,9 +155,10 @@ class ForceAllocator:
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
                  thrust_state: np.ndarray, dt: float) -> tuple[AllocationResult, np.ndarray]:
         tau = np.array(tau, float)
-        b = self._b(surge_m_s) if not self.static_geometry else self.b_static
+        b = self.b_static if self.static_geometry else self._b(surge_m_s)
         w = self._weights(dofs)
-        ck = (lambda stage: (stage, dofs)) if self.static_geometry else (lambda stage: None)
+        def ck(stage: str):  # the solution matrices stay valid only while the geometry does
+            return (stage, dofs) if self.static_geometry else None
         u_all = self._solve(b, w, tau, self.lo, self.hi, ck("all"))
         decay = self._decay.get(dt)
         if decay is None:

@@ -22,6 +22,14 @@ def load_vehicle_any(path: str):
     return parse_vehicle(data, p)
 
 
+def _overrun_periods(text: str) -> float:
+    """``--overrun-periods``: argparse checks the range, so a bad value stops before anything opens."""
+    value = float(text)
+    if not 1.0 <= value <= 100.0:
+        raise argparse.ArgumentTypeError(f"{text}: allowed 1 .. 100")
+    return value
+
+
 def _cmd_run(args) -> int:
     from companion.config.controller import load_controller
     from companion.config.mission import load_mission
@@ -47,17 +55,7 @@ def _cmd_run(args) -> int:
     key = signing_key_from_file(args.signing_key) if args.signing_key else None
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, compid=args.compid,
                          tlog=log_dir / "companion.tlog" if log_dir else None, signing_key=key)
-    sp = SafetyParams(heartbeat_timeout_s=controller.safety.heartbeat_timeout_s,
-                      attitude_max_age_s=controller.safety.attitude_max_age_s,
-                      position_max_age_s=controller.safety.position_max_age_s, resume=args.resume,
-                      resume_holdoff_s=controller.safety.resume_holdoff_s)
-    if args.overrun_periods is not None:
-        import dataclasses
-        if not 1.0 <= args.overrun_periods <= 100.0:
-            print("companion: --overrun-periods: allowed 1 .. 100", file=sys.stderr)
-            return 2
-        controller = dataclasses.replace(controller, safety=dataclasses.replace(
-            controller.safety, overrun_periods=args.overrun_periods))
+    sp = SafetyParams.from_limits(controller.safety, resume=args.resume)
     joystick = gcs = None
     try:
         if args.joystick:
@@ -72,7 +70,8 @@ def _cmd_run(args) -> int:
     try:
         app = Companion(link, clock, vehicle, controller, mission, output=args.output, rate_hz=args.rate,
                         log_dir=log_dir, arm=args.arm, safety_params=sp, status_line=sys.stderr.isatty(),
-                        joystick=joystick, gcs=gcs, pilot_channel=args.pilot_channel)
+                        joystick=joystick, gcs=gcs, pilot_channel=args.pilot_channel,
+                        overrun_periods=args.overrun_periods)
         install_signal_handlers(app)
         app.connect()
     except StartupError as exc:
@@ -120,7 +119,8 @@ def _cmd_steptest(args) -> int:
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
     pipe = StepTestPipeline(steps, tuple([1500.0] * len(vehicle.actuators)))
     app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
-                    safety_params=SafetyParams(resume="hold"), pipeline=pipe, overrun_periods=args.overrun_periods,
+                    safety_params=SafetyParams.from_limits(controller.safety, resume="hold"), pipeline=pipe,
+                    overrun_periods=args.overrun_periods,
                     abort_on_fault=True)
     install_signal_handlers(app)
     try:
@@ -143,6 +143,7 @@ def _cmd_steptest(args) -> int:
 def _cmd_identify(args) -> int:
     from companion.config.vehicle import load_vehicle
     from companion.identify import identified_vehicle, identify_log, table, write_identified
+    from companion.steptest import main_and_bow_thrusters
     try:
         vehicle = load_vehicle(args.vehicle)
     except ConfigError as exc:
@@ -154,9 +155,10 @@ def _cmd_identify(args) -> int:
         return 2
     print(table(results))
     acts = [{"name": a.name, "servo_function": a.servo_function} for a in vehicle.actuators]
-    mains = [a.name for a in vehicle.actuators if a.kind == "thruster" and abs(a.azimuth_deg) < 1.0]
-    bows = [a.name for a in vehicle.actuators if a.kind == "thruster" and abs(abs(a.azimuth_deg) - 90) < 1.0]
-    doc = identified_vehicle(f"{vehicle.name}_identified", vehicle.frame, acts, mains, bows[0] if bows else None, results)
+    mains, bows = main_and_bow_thrusters(vehicle)
+    names = [a.name for a in vehicle.actuators]
+    doc = identified_vehicle(f"{vehicle.name}_identified", vehicle.frame, acts, [names[i] for i in mains],
+                             names[bows[0]] if bows else None, results)
     if args.out:
         write_identified(Path(args.out), doc)
         print(f"wrote {args.out}")
@@ -203,7 +205,7 @@ def add_run_arguments(p) -> None:
     p.add_argument("--signing-key", help="file holding the MAVLink 2 signing passphrase (key = its SHA-256)")
     p.add_argument("--joystick", help="manual-override file or name in params/joystick")
     p.add_argument("--gcs", help="ground-station endpoint the companion serves and routes, e.g. udpin:0.0.0.0:14550")
-    p.add_argument("--overrun-periods", type=float,
+    p.add_argument("--overrun-periods", type=_overrun_periods,
                    help="a tick later than this many periods releases and resumes (default: the controller file's)")
     p.add_argument("--pilot-channel", type=int, help="RC channel whose switch (> 1700 us) means the pilot took over")
     p.add_argument("--log-level", default="warning")
@@ -227,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--clock", choices=("wall", "vehicle"), default="wall")
     p.add_argument("--speedup", type=float, default=1.0)
     p.add_argument("--arm", action="store_true")
-    p.add_argument("--overrun-periods", type=float, default=None)
+    p.add_argument("--overrun-periods", type=_overrun_periods, default=None)
     p.add_argument("--log-level", default="warning")
     p.set_defaults(func=_cmd_steptest)
     p = sub.add_parser("identify", help="fit seed 002 eqs. (7)-(8) to a step-test log, write a vehicle file")

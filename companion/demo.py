@@ -3,7 +3,6 @@ companion over UDP, a built-in mission (speed step, heading steps, station keepi
 and waves), then a report table and PNGs of the responses and the track."""
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import re
@@ -109,16 +108,15 @@ def run_demo(args) -> int:
     controller = load_controller(spec["controller"])
     # the overrun watchdog guards a stalled loop; against a SITL at N x its periods are 1/N of
     # the wall time, so keep the boat's wall-clock budget (3 periods = 60 ms at 50 Hz)
-    safety = controller.safety
-    controller = dataclasses.replace(controller, safety=dataclasses.replace(
-        safety, overrun_periods=min(100.0, safety.overrun_periods * max(1.0, args.speedup))))
+    overrun_periods = min(100.0, controller.safety.overrun_periods * max(1.0, args.speedup))
     mission = parse_mission({"name": f"demo {args.vehicle}", "steps": spec["steps"]}, "<built-in demo mission>")
     t0 = time.monotonic()
     sitl, port = start_sitl(args.vehicle, args.speedup, spec["sitl_args"])
     clock = VehicleClock(args.speedup)
     link = AutopilotLink(f"udpout:127.0.0.1:{port}", clock, tlog=out / "companion.tlog")
     try:
-        app = Companion(link, clock, vehicle, controller, mission, log_dir=out, arm=True)
+        app = Companion(link, clock, vehicle, controller, mission, log_dir=out, arm=True,
+                        overrun_periods=overrun_periods)
         app.connect()
         stats = app.run()
         app.disarm()

@@ -99,6 +99,6 @@ def identified_vehicle(name: str, frame: str, actuators: list[dict], mains: list
 
 
 def write_identified(path: Path, doc: dict) -> None:
-    path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    if not math.isfinite(doc["surge"]["tau_positive_s"]):
+    if not math.isfinite(doc["surge"]["tau_positive_s"]):   # checked first: a bad fit writes no file
         raise ValueError("identification failed: non-finite time constant")
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))

@@ -24,6 +24,13 @@ class SafetyParams:
     resume: str = "auto"            # "auto" or "hold"
     resume_holdoff_s: float = 2.0
 
+    @classmethod
+    def from_limits(cls, limits, resume: str = "auto") -> "SafetyParams":
+        """From a controller file's ``safety`` section (``companion.config.controller.SafetyLimits``)."""
+        return cls(heartbeat_timeout_s=limits.heartbeat_timeout_s, attitude_max_age_s=limits.attitude_max_age_s,
+                   position_max_age_s=limits.position_max_age_s, resume=resume,
+                   resume_holdoff_s=limits.resume_holdoff_s)
+
 
 @dataclass(frozen=True)
 class SafetyState:

@@ -25,10 +25,17 @@ class Step:
     pwm_us: tuple[float, ...]
 
 
+def main_and_bow_thrusters(vehicle: Vehicle) -> tuple[list[int], list[int]]:
+    """Indices of the thrusters pushing ahead (surge tests) and sideways (rotation tests)."""
+    thrusters = [(i, a) for i, a in enumerate(vehicle.actuators) if a.kind == "thruster"]
+    mains = [i for i, a in thrusters if abs(a.azimuth_deg) < 1.0]
+    bows = [i for i, a in thrusters if abs(abs(a.azimuth_deg) - 90) < 1.0]
+    return mains, bows
+
+
 def schedule(vehicle: Vehicle, gains=DEFAULT_GAINS, surge_s: float = 60.0, yaw_s: float = 15.0,
              settle_surge_s: float = 40.0, settle_yaw_s: float = 15.0) -> list[Step]:
-    mains = [i for i, a in enumerate(vehicle.actuators) if a.kind == "thruster" and abs(a.azimuth_deg) < 1.0]
-    bows = [i for i, a in enumerate(vehicle.actuators) if a.kind == "thruster" and abs(abs(a.azimuth_deg) - 90) < 1.0]
+    mains, bows = main_and_bow_thrusters(vehicle)
     n = len(vehicle.actuators)
     neutral = tuple([PWM_NEUTRAL_US] * n)
 
@@ -90,6 +97,7 @@ class StepTestPipeline:
 
     def reset_controllers(self) -> None:
         pass
+
 
 def total_duration_s(steps: list[Step]) -> float:
     """The longest the schedule can take (settle steps may stretch to three times their length)."""

@@ -20,6 +20,7 @@ import numpy as np
 from companion.allocation import PatternAllocator
 from companion.config.controller import Seed002Dps
 from companion.config.identified import IdentifiedVehicle
+from companion.config.mission import Mission, parse_mission
 from companion.config.vehicle import Vehicle
 from companion.control.seed002 import distance_smc, heading_smc
 from companion.frames import EAST, HEADING, NORTH, SURGE, YAW_RATE, wrap_pi
@@ -44,6 +45,17 @@ class DpsScenario:
     start_east_m: float = 0.0
     start_heading_deg: float = 15.0
     hold_heading_deg: float = 0.0     # the wind comes from north: bow into the weather
+
+    def initial_state(self) -> list[float]:
+        x = [0.0] * 8
+        x[NORTH], x[EAST], x[HEADING] = self.start_north_m, self.start_east_m, math.radians(self.start_heading_deg)
+        return x
+
+    def mission(self) -> Mission:
+        """The same hold as a companion mission, for running the scenario through the pipeline."""
+        return parse_mission({"name": "dps scenario", "steps": [{"duration_s": self.duration_s, "north_m": 0.0,
+                                                                 "east_m": 0.0, "heading_deg": self.hold_heading_deg}]},
+                             "<DpsScenario>")
 
     def describe(self) -> str:
         e = self.environment
@@ -72,9 +84,7 @@ def run_dps_batch(plant: Vehicle, model: IdentifiedVehicle, gains: dict[str, np.
     n = len(gains["k1"])
     sc = scenario
     batch = VesselBatch(plant, n=n, environments=sc.environment, dt_s=sc.plant_dt_s, seeds=sc.seed)
-    x0 = np.zeros((8, n))
-    x0[NORTH], x0[EAST], x0[HEADING] = sc.start_north_m, sc.start_east_m, math.radians(sc.start_heading_deg)
-    batch.reset(states=x0)
+    batch.reset(states=np.repeat(np.array(sc.initial_state())[:, None], n, axis=1))
     alloc = PatternAllocator(model)
     surge, has_yaw = model.surge, model.yaw is not None
     dt = 1.0 / sc.rate_hz

@@ -25,6 +25,7 @@ from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle
 from companion.control.seed001 import seed001_control
+from companion.frames import wrap_pi
 from companion.metrics import sliding_condition, step_metrics
 from companion.vehicle_model import PhysicalModel
 from sitl.environment import EnvironmentConfig
@@ -173,8 +174,7 @@ def seed002_records(traces: dict | None = None) -> list[dict]:
     for i, name in enumerate(names):
         g = load_controller(name).station.seed002
         d = np.hypot(res.state[:, 0, i], res.state[:, 1, i])
-        h = np.degrees(np.abs((res.state[:, 2, i] - math.radians(scenario.hold_heading_deg) + math.pi)
-                              % (2 * math.pi) - math.pi))
+        h = np.degrees(np.abs(wrap_pi(res.state[:, 2, i] - math.radians(scenario.hold_heading_deg))))
         paper = {"GA1": "favours position", "GA2": "favours heading"}.get(name[-3:].upper(), "")
         # eq. (16)-(17) have no eta: the check is the weakest sliding condition, S dS/dt <= 0
         for motion, err, unit, sigma, alpha in (("distance", d, "m", res.sigma1[:, i], g.alpha1_mm_s),

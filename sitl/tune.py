@@ -10,7 +10,6 @@ decades: GA2's alpha1 is 1.6e-5, its K2 11.8).  Seeded: the same seed gives the 
 from __future__ import annotations
 
 import json
-import math
 import statistics
 import time
 from dataclasses import dataclass, field, replace
@@ -211,9 +210,6 @@ def bench(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsS
           repeats: int = 3, one_by_one: int = 3, seed: int = 1) -> dict:
     """One generation in one batch against the same candidates through the companion's lockstep
     pipeline one at a time (``sitl.closed_loop``), the way one would evaluate without a batch."""
-    import dataclasses
-
-    from companion.config.mission import parse_mission
     from sitl.closed_loop import run_closed_loop
     rng = np.random.default_rng(seed)
     lo = np.array([LOG10_BOUNDS[k][0] for k in GAIN_NAMES])
@@ -225,14 +221,11 @@ def bench(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsS
         run_dps_batch(plant, model, gains, scenario)
         batch_s.append(time.perf_counter() - t0)
     ga1 = load_controller("mu_asv_ga1")
-    mission = parse_mission({"name": "bench", "steps": [{"duration_s": scenario.duration_s, "north_m": 0.0,
-                                                          "east_m": 0.0, "heading_deg": scenario.hold_heading_deg}]},
-                            "sitl tune --bench")
-    x0 = [scenario.start_north_m, scenario.start_east_m, math.radians(scenario.start_heading_deg), 0, 0, 0, 0, 0]
+    mission, x0 = scenario.mission(), scenario.initial_state()
     single_s = []
     for i in range(one_by_one):
         g = Seed002Dps(**{k: float(v[i]) for k, v in gains.items()})
-        cfg = dataclasses.replace(ga1, rate_hz=scenario.rate_hz, station=dataclasses.replace(ga1.station, seed002=g))
+        cfg = replace(ga1, rate_hz=scenario.rate_hz, station=replace(ga1.station, seed002=g))
         t0 = time.perf_counter()
         run_closed_loop(plant, model, cfg, mission, scenario.environment, seed=scenario.seed, initial_state=x0,
                         plant_dt_s=scenario.plant_dt_s)

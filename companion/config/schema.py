@@ -136,11 +136,6 @@ def parse_section(cls: type, data: Any, file: str | Path, prefix: str = "") -> A
             if data[name] is None:
                 kwargs[name] = None
                 continue
-            if args == [bool]:
-                if not isinstance(data[name], bool):
-                    raise ConfigError(file, key, f"must be true or false, got {data[name]!r}")
-                kwargs[name] = data[name]
-                continue
             if set(args) == {float, str}:  # a number or a keyword; the section's checker validates it
                 value = data[name]
                 if isinstance(value, bool) or not isinstance(value, (int, float, str)):

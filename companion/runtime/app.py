@@ -83,10 +83,7 @@ class Companion:
             raise StartupError(f"--rate {self.rate_hz:g} Hz: allowed 10 .. 200 Hz")
         self.period_s = 1.0 / self.rate_hz
         self.arm = arm
-        sl = controller.safety
-        self.safety_params = safety_params or safety.SafetyParams(
-            heartbeat_timeout_s=sl.heartbeat_timeout_s, attitude_max_age_s=sl.attitude_max_age_s,
-            position_max_age_s=sl.position_max_age_s)
+        self.safety_params = safety_params or safety.SafetyParams.from_limits(controller.safety)
         self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
         self.overrun_periods = overrun_periods or controller.safety.overrun_periods
         self.abort_on_fault = abort_on_fault  # step tests: a fault ends the run instead of waiting to resume
@@ -192,6 +189,9 @@ class Companion:
         missing = [n for n in names if n not in self.params]
         raise StartupError(f"the autopilot did not answer for parameters {', '.join(missing[:8])}")
 
+    def _wanted_streams(self) -> dict[str, float]:
+        return dict(STREAMS_HZ, ATTITUDE=self.rate_hz)   # attitude at the loop's rate, the rest slower
+
     def _send_stream_requests(self, wanted: dict[str, float]) -> None:
         mav, tgt = self.link.mav, self.link.target_system
         for name, hz in wanted.items():
@@ -207,14 +207,14 @@ class Companion:
         if now >= self._stream_check_at:
             if self._att_count < 0.5 * self.rate_hz * 2.0 and self.link.conn is not None:
                 log.info("ATTITUDE at %.1f Hz: requesting streams again", self._att_count / 2.0)
-                self._send_stream_requests(dict(STREAMS_HZ, ATTITUDE=self.rate_hz))
+                self._send_stream_requests(self._wanted_streams())
             self._stream_check_at, self._att_count = now + 2.0, 0
 
     def _resync(self) -> None:
         """The autopilot came back (rebooted, or the link returned): its stream rates and our
         estimate of its time and position are gone; ask again and start the estimate afresh."""
         self.resyncs += 1
-        self._send_stream_requests(dict(STREAMS_HZ, ATTITUDE=self.rate_hz))
+        self._send_stream_requests(self._wanted_streams())
         self.nav = NavEstimate(origin=self.nav.origin)
         self._gps.clear()
         self._att.clear()
@@ -222,7 +222,7 @@ class Companion:
 
     def _request_streams(self) -> None:
         mav, tgt = self.link.mav, self.link.target_system
-        wanted = dict(STREAMS_HZ, ATTITUDE=self.rate_hz)
+        wanted = self._wanted_streams()
         self._send_stream_requests(wanted)
         accepted = answered = 0
         deadline = time.monotonic() + 2.0

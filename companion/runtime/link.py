@@ -46,6 +46,18 @@ class TlogWriter:
         self.f.close()
 
 
+def read_frames(conn) -> list:
+    """Every frame waiting on a pymavlink connection, non-blocking: raw bytes first, then one
+    parse (far cheaper than recv_msg per message).  BAD_DATA is left for the caller to skip."""
+    chunks = []
+    for _ in range(64):
+        data = conn.recv(65536)
+        if not data:
+            break
+        chunks.append(bytes(data))
+    return (conn.mav.parse_buffer(b"".join(chunks)) or []) if chunks else []
+
+
 class AutopilotLink:
     def __init__(self, url: str, clock, sysid: int = DEFAULT_SYSID, compid: int = MAV_COMP_ID_ONBOARD_COMPUTER,
                  tlog: Path | None = None, signing_key: bytes | None = None):
@@ -123,14 +135,8 @@ class AutopilotLink:
             self.last_heartbeat_s = None
             return []
         out = []
-        chunks = []
         try:
-            for _ in range(64):  # raw bytes first, then one parse: far cheaper than recv_msg per message
-                data = self.conn.recv(65536)
-                if not data:
-                    break
-                chunks.append(bytes(data))
-            msgs = self.conn.mav.parse_buffer(b"".join(chunks)) or [] if chunks else []
+            msgs = read_frames(self.conn)
         except (OSError, ValueError) as exc:
             log.warning("link %s: %s; reopening", self.url, exc)
             self.close_conn()
@@ -208,14 +214,8 @@ class GcsLink:
         self.conn.mav.robust_parsing = True
 
     def poll(self) -> list:
-        chunks = []
         try:
-            for _ in range(64):
-                data = self.conn.recv(65536)
-                if not data:
-                    break
-                chunks.append(bytes(data))
-            msgs = self.conn.mav.parse_buffer(b"".join(chunks)) or [] if chunks else []
+            msgs = read_frames(self.conn)
         except Exception as exc:  # a ground station's bad bytes never stop the loop
             log.warning("gcs link: %r", exc)
             return []

@@ -239,10 +239,15 @@ def test_station_keeping_under_loss_and_delay(tmp_path):
         mission = _mission(tmp_path, [{"name": "hold", "duration_s": 150, "hold": "here", "heading_deg": 0}])
         proc = _companion(f"udpout:127.0.0.1:{proxy.port}", tmp_path, vehicle="mu_asv.yaml",
                           controller="mu_asv_station", mission=mission, speedup=speedup)
-        out, err = proc.communicate(timeout=120)
-        obs.stop_flag = True
-        obs.join(5)
-        proxy.stop()
+        try:
+            out, err = proc.communicate(timeout=120)
+        finally:                                 # a hung companion must not outlive the test
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait(5)
+            obs.stop_flag = True
+            obs.join(5)
+            proxy.stop()
     assert proc.returncode == 0, err
     truth = obs.arrays()
     c = read_log(tmp_path / "log" / "companion.csv")

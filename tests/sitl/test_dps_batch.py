@@ -1,12 +1,9 @@
 """The tuner's batch evaluates exactly what the companion runs, on the plant's physics."""
-import math
-
 import numpy as np
 import pytest
 
 from companion.config.controller import load_controller
 from companion.config.identified import load_identified
-from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle, vehicle_path
 from sitl.closed_loop import run_closed_loop
 from sitl.dps_batch import DpsScenario, gains_array, run_dps_batch
@@ -20,11 +17,8 @@ def setup():
 
 
 def _pipeline_run(plant, model, name, sc, dt):
-    mission = parse_mission({"name": "hold", "steps": [{"duration_s": sc.duration_s, "north_m": 0.0, "east_m": 0.0,
-                                                        "heading_deg": sc.hold_heading_deg}]}, "test")
-    x0 = [sc.start_north_m, sc.start_east_m, math.radians(sc.start_heading_deg), 0, 0, 0, 0, 0]
-    return run_closed_loop(plant, model, load_controller(name), mission, sc.environment, seed=sc.seed,
-                           initial_state=x0, plant_dt_s=dt)
+    return run_closed_loop(plant, model, load_controller(name), sc.mission(), sc.environment, seed=sc.seed,
+                           initial_state=sc.initial_state(), plant_dt_s=dt)
 
 
 def test_batch_equals_the_companion_pipeline_one_by_one(setup):

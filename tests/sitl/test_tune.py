@@ -1,5 +1,4 @@
 """sitl tune: NSGA-II wiring on a problem with a known answer, and a small real search."""
-import dataclasses
 import math
 
 import numpy as np
@@ -7,7 +6,6 @@ import pytest
 
 from companion.config.controller import Controller
 from companion.config.identified import load_identified
-from companion.config.mission import parse_mission
 from companion.config.schema import load_yaml_file, parse_section
 from companion.config.vehicle import load_vehicle, vehicle_path
 from sitl.closed_loop import run_closed_loop
@@ -63,10 +61,8 @@ def test_small_search_dominates_the_papers_sets_and_writes_a_runnable_file(vehic
     assert all(getattr(cfg.station.seed002, k) == getattr(r.gains[r.chosen], k) for k in GAIN_NAMES)
     # the companion's pipeline runs the file and reproduces the quoted distance objective (to
     # round-off amplified by the closed loop's sensitivity: the batch uses numpy's sin/cos)
-    mission = parse_mission({"name": "hold", "steps": [{"duration_s": 60, "north_m": 0, "east_m": 0,
-                                                        "heading_deg": 0}]}, "test")
-    tr = run_closed_loop(plant, model, cfg, mission, sc.environment, seed=sc.seed,
-                         initial_state=[-3, 0, math.radians(15), 0, 0, 0, 0, 0], plant_dt_s=sc.plant_dt_s)
+    tr = run_closed_loop(plant, model, cfg, sc.mission(), sc.environment, seed=sc.seed,
+                         initial_state=sc.initial_state(), plant_dt_s=sc.plant_dt_s)
     d = np.hypot(tr.state[:, 0], tr.state[:, 1])
     assert np.sqrt(np.mean(d ** 2)) == pytest.approx(own["chosen"][0], rel=1e-4)
 
