@@ -79,12 +79,14 @@ class AllocationResult:
     limits: dict[str, int]              # per DOF: +1 / -1 when the achieved command fell short
     outputs: tuple[float, ...]          # thrust N / rudder rad / moment N m, as commanded
     achieved: tuple[float, float, float, float]
+    applied: dict[str, float]           # per loop input: what the actuators deliver by the model (observers)
 
 
 class ForceAllocator:
     """Pure apart from its model of the actuators' own state (thrust lags), which it returns."""
 
-    def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0):
+    def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
+                 dead_zone: float = 0.0):
         self.vehicle = vehicle
         self.sway_weight = sway_weight
         self.response_time_s = response_time_s
@@ -111,6 +113,9 @@ class ForceAllocator:
         self.b_static = np.array(cols, float).T  # (4, n)
         self.lo, self.hi = np.array(lo), np.array(hi)
         self.lags = np.array([a.lag_s if a.kind == "thruster" else 0.0 for a in vehicle.actuators])
+        # below this the thruster stays neutral (0 for rudders and fins, which have no dead band)
+        self.dead_zone = np.array([dead_zone * min(h, -l) if k == "thruster" else 0.0
+                                   for k, l, h in zip(self.kinds, lo, hi)])
         self.slow = self.lags > response_time_s
         self.static_geometry = "rudder" not in self.kinds
         self._cache: dict = {}
@@ -182,6 +187,7 @@ class ForceAllocator:
             if fast.any():  # what the fast ones would give once the slow ones have arrived
                 u_all[fast] = self._solve(b[:, fast], w, tau - b[:, slow] @ u_all[slow], self.lo[fast], self.hi[fast],
                                           ck("fast"))
+        u_cmd = np.where(np.abs(u_cmd) < self.dead_zone, 0.0, u_cmd)
         new_state = thrust_state + (u_cmd - thrust_state) * decay
         achieved = b @ new_state
         shortfall = (tau - b @ u_all).tolist()
@@ -190,7 +196,8 @@ class ForceAllocator:
                   for d, sh, t in zip(DOFS, shortfall, tau_l)}
         u_list = u_cmd.tolist()
         pwm = tuple(self._pwm(i, v) for i, v in enumerate(u_list))
-        return AllocationResult(pwm, limits, tuple(u_list), tuple(achieved.tolist())), new_state
+        achieved_l = tuple(achieved.tolist())
+        return AllocationResult(pwm, limits, tuple(u_list), achieved_l, dict(zip(DOFS, achieved_l))), new_state
 
     def authority(self, surge_m_s: float) -> np.ndarray:
         """Per DOF, the generalised force the actuators can give either way: full stick = this."""
@@ -225,7 +232,8 @@ class PatternAllocator:
         limits = {axis: 0 if -1.0 <= g <= 1.0 else (1 if g > 1 else -1) for axis, g in gains.items()}
         offsets = tuple(float(o) for o in self.offsets_us(gains))
         pwm = tuple(max(1100.0, min(1900.0, PWM_NEUTRAL_US + o)) for o in offsets)
-        return AllocationResult(pwm, limits, offsets, (0.0, 0.0, 0.0, 0.0))
+        applied = {axis: max(-1.0, min(1.0, g)) for axis, g in gains.items()}
+        return AllocationResult(pwm, limits, offsets, (0.0, 0.0, 0.0, 0.0), applied)
 
     def offsets_us(self, gains: dict) -> np.ndarray:
         """PWM offsets (..., n_actuators) for gains that are floats or arrays of candidates."""

@@ -25,12 +25,12 @@ WIND_FROM_DEG = 0.0
 DEMOS = {
     "mu_asv": {
         "controller": "mu_asv_station",
-        "sitl_args": ["--wind", f"10,{WIND_FROM_DEG:g}", "--waves", "0.3"],
+        "sitl_args": ["--wind", f"5,{WIND_FROM_DEG:g}", "--waves", "0.2"],
         "steps": [
-            {"name": "speed step", "duration_s": 60, "surge_m_s": 0.5, "heading_deg": 0},
-            {"name": "heading +30", "duration_s": 30, "surge_m_s": 0.3, "heading_deg": 30},
-            {"name": "heading 0", "duration_s": 30, "surge_m_s": 0.3, "heading_deg": 0},
-            {"name": "station keeping", "duration_s": 120, "hold": "here", "heading_deg": WIND_FROM_DEG},
+            {"name": "speed step", "duration_s": 60, "surge_m_s": 1.0, "heading_deg": 0},
+            {"name": "heading +30", "duration_s": 30, "surge_m_s": 1.0, "heading_deg": 30},
+            {"name": "heading 0", "duration_s": 30, "surge_m_s": 1.0, "heading_deg": 0},
+            {"name": "station keeping", "duration_s": 150, "hold": "here", "heading_deg": WIND_FROM_DEG},
         ],
     },
     "touristant": {
@@ -61,7 +61,45 @@ def start_sitl(vehicle: str, speedup: float, extra: list[str]) -> tuple[subproce
     return proc, port
 
 
-def report(log_csv: Path, steps: list[dict]) -> list[dict]:
+# Targets of issue 10 (the demo's sea: at least 5 m/s wind and 0.2 m waves).  Speed and heading
+# are judged on their mean over WAVE_MEAN_S (longer than the waves' peak period, 2.2 s at
+# Hs 0.2 m): no controller on this boat can, or should, cancel first-order wave motion.
+WAVE_MEAN_S = 3.0
+HOLD_SETTLE_S = 60.0   # the boat arrives at 1 m/s and its 13.6 s drive needs ~10 m to stop
+TARGETS = {
+    "surge m/s": {"overshoot_pct": 10.0, "settling_time_s": 30.0, "steady_error_pct": 2.0},
+    "heading deg": {"overshoot_pct": 10.0, "settling_time_s": 20.0, "steady_error_deg": 1.0},
+    "hold": {"p95_distance_m": 0.5, "p95_heading_err_deg": 3.0, "mains_pwm_std_us": 60.0},
+}
+
+
+def moving_mean(t: np.ndarray, y: np.ndarray, window_s: float) -> np.ndarray:
+    """Centred moving mean over ``window_s`` (edges padded with the end values)."""
+    if len(t) < 3:
+        return y
+    n = max(1, int(round(window_s / float(np.median(np.diff(t))))))
+    pad = np.pad(y, (n // 2, n - 1 - n // 2), mode="edge")
+    return np.convolve(pad, np.ones(n) / n, mode="valid")
+
+
+def _finite(v: float, digits: int) -> float | None:
+    return round(v, digits) if math.isfinite(v) else None
+
+
+def _judge(row: dict) -> dict:
+    """Adds each target and pass/fail; a metric that is None (never settled) fails."""
+    targets = TARGETS[row["quantity"]]
+    row["targets"] = targets
+    row["passed"] = all(row.get(k) is not None and row[k] <= limit for k, limit in targets.items())
+    return row
+
+
+def _mains(c: dict, sel: np.ndarray, names: list[str]) -> np.ndarray:
+    cols = [f"pwm_{n}" for n in names if n.startswith("main") and f"pwm_{n}" in c]
+    return np.column_stack([c[k][sel] for k in cols]) if cols else np.zeros((int(sel.sum()), 0))
+
+
+def report(log_csv: Path, steps: list[dict], actuator_names: list[str] = ()) -> list[dict]:
     c = read_log(log_csv)
     t, names = c["t_s"], c["step"]
     rows = []
@@ -73,27 +111,56 @@ def report(log_csv: Path, steps: list[dict]) -> list[dict]:
         ts = t[sel]
         if "hold" in s:
             hn, he = c["sp_hold_north_m"][sel].astype(float), c["sp_hold_east_m"][sel].astype(float)
-            settle = ts >= ts[0] + 30.0
+            settle = ts >= ts[0] + HOLD_SETTLE_S
             herr = (c["heading_rad"][sel] - c["sp_heading_rad"][sel].astype(float) + math.pi) % (2 * math.pi) - math.pi
             hm = hold_metrics(c["north_m"][sel][settle] - hn[settle], c["east_m"][sel][settle] - he[settle], herr[settle])
-            rows.append({"step": s["name"], "quantity": "hold", **{k: round(v, 3) for k, v in hm.items()}})
+            mains = _mains(c, sel, actuator_names)[settle]
+            std = float(np.max(np.std(mains, axis=0))) if mains.size else 0.0
+            rows.append(_judge({"step": s["name"], "quantity": "hold", **{k: round(v, 3) for k, v in hm.items()},
+                                "mains_pwm_std_us": round(std, 1)}))
             continue
         if s.get("surge_m_s") is not None and s["surge_m_s"] != prev_speed:
-            m = step_metrics(ts, c["surge_m_s"][sel], prev_speed, s["surge_m_s"], band_pct=5.0)
-            rows.append({"step": s["name"], "quantity": "surge m/s", "target": s["surge_m_s"],
-                         "steady_error_pct": round(m.steady_error_pct, 2), "settling_time_s": round(m.settling_time_s, 1),
-                         "overshoot_pct": round(m.overshoot_pct, 1)})
+            u = moving_mean(ts, c["surge_m_s"][sel], WAVE_MEAN_S)
+            m = step_metrics(ts, u, prev_speed, s["surge_m_s"], band_pct=5.0)
+            rows.append(_judge({"step": s["name"], "quantity": "surge m/s", "target": s["surge_m_s"],
+                                "steady_error_pct": _finite(m.steady_error_pct, 2),
+                                "settling_time_s": _finite(m.settling_time_s, 1),
+                                "overshoot_pct": _finite(m.overshoot_pct, 1)}))
             prev_speed = s["surge_m_s"]
         if isinstance(s.get("heading_deg"), (int, float)):
-            h = np.degrees(np.unwrap(c["heading_rad"][sel]))
+            h = moving_mean(ts, np.degrees(np.unwrap(c["heading_rad"][sel])), WAVE_MEAN_S)
             start = prev_heading if prev_heading is not None else h[0]
             if abs(s["heading_deg"] - start) > 1.0:
                 m = step_metrics(ts, h, start, s["heading_deg"], band_abs=2.0)
-                rows.append({"step": s["name"], "quantity": "heading deg", "target": s["heading_deg"],
-                             "steady_error_pct": round(m.steady_error_pct, 2),
-                             "settling_time_s": round(m.settling_time_s, 1), "overshoot_pct": round(m.overshoot_pct, 1)})
+                rows.append(_judge({"step": s["name"], "quantity": "heading deg", "target": s["heading_deg"],
+                                    "steady_error_deg": _finite(m.steady_error_pct * abs(s["heading_deg"] - start)
+                                                                / 100.0, 2),
+                                    "settling_time_s": _finite(m.settling_time_s, 1),
+                                    "overshoot_pct": _finite(m.overshoot_pct, 1)}))
             prev_heading = s["heading_deg"]
     return rows
+
+
+def _cell(value, unit: str = "") -> str:
+    return "never" if value is None else f"{value:g}{unit}"
+
+
+def print_table(rows: list[dict]) -> None:
+    print(f"steady error: mean of the last 25 % of a step; settling: stays within 5 % (speed) or 2 deg (heading); "
+          f"speed and heading as {WAVE_MEAN_S:g} s means (waves); hold: after {HOLD_SETTLE_S:g} s")
+    print(f"{'step':<17}{'quantity':<13}{'measured (target)':<72}{'result'}")
+    for r in rows:
+        tg = r["targets"]
+        if r["quantity"] == "hold":
+            cells = (f"p95 {r['p95_distance_m']:.2f} m (<= {tg['p95_distance_m']:g}), "
+                     f"p95 heading {r['p95_heading_err_deg']:.2f} deg (<= {tg['p95_heading_err_deg']:g}), "
+                     f"mains std {r['mains_pwm_std_us']:.0f} us (<= {tg['mains_pwm_std_us']:g})")
+        else:
+            steady = ("steady_error_pct", " %") if "steady_error_pct" in tg else ("steady_error_deg", " deg")
+            cells = (f"steady {_cell(r[steady[0]], steady[1])} (<= {tg[steady[0]]:g}), "
+                     f"settle {_cell(r['settling_time_s'], ' s')} (<= {tg['settling_time_s']:g}), "
+                     f"overshoot {_cell(r['overshoot_pct'], ' %')} (<= {tg['overshoot_pct']:g})")
+        print(f"{r['step']:<17}{r['quantity']:<13}{cells:<72}{'pass' if r['passed'] else 'FAIL'}")
 
 
 def run_demo(args) -> int:
@@ -124,22 +191,34 @@ def run_demo(args) -> int:
         link.close()
         sitl.terminate()
         sitl.wait(10)
-    rows = report(out / "companion.csv", spec["steps"])
+    rows = report(out / "companion.csv", spec["steps"], [a.name for a in vehicle.actuators])
     pngs = plot_log(out / "companion.csv", out)
     wall = time.monotonic() - t0
-    print(f"companion demo: {args.vehicle} in the SITL at {args.speedup:g}x, {spec['sitl_args']}, "
+    print(f"companion demo: {args.vehicle} in the SITL at {args.speedup:g}x, {' '.join(spec['sitl_args'])}, "
           f"{sum(s['duration_s'] for s in spec['steps'])} s mission in {wall:.1f} s wall")
-    print("steady error: mean of the last 25 % of a step against its target, % of the step size; settling: "
-          "stays within 5 % (speed) or 2 deg (heading); hold: after 30 s")
-    print(f"{'step':<18}{'quantity':<13}{'target':>8}{'steady err %':>14}{'settling s':>12}{'overshoot %':>13}")
-    for r in rows:
-        if r["quantity"] == "hold":
-            print(f"{r['step']:<18}{'hold':<13}  p95 distance {r['p95_distance_m']} m, within 1 m {100 * r['share_within_1m']:.0f} %, "
-                  f"p95 heading error {r['p95_heading_err_deg']} deg")
-        else:
-            print(f"{r['step']:<18}{r['quantity']:<13}{r['target']:>8}{r['steady_error_pct']:>14}"
-                  f"{r['settling_time_s']:>12}{r['overshoot_pct']:>13}")
-    print(f"loop: {json.dumps(stats)}")
-    print("wrote " + ", ".join(str(p) for p in pngs) + f", {out / 'companion.csv'}, {out / 'companion.tlog'}")
-    (out / "report.json").write_text(json.dumps({"rows": rows, "loop": stats, "wall_s": wall}, indent=1))
+    print_table(rows)
+    tick = stats["tick_us"]
+    print(f"loop: {stats['ticks']} ticks, {stats['overruns']} overruns, tick median {tick['median']:.0f} us, "
+          f"p99 {tick['p99']:.0f} us")
+    (out / "report.json").write_text(json.dumps(_strict({"rows": rows, "loop": stats, "wall_s": round(wall, 1),
+                                                         "null": "never settled within the step, or no data"}),
+                                                indent=1, allow_nan=False))
+    print("wrote " + ", ".join(str(p) for p in pngs) + f", {out / 'companion.csv'}, {out / 'companion.tlog'}, "
+          f"{out / 'report.json'}")
+    failed = [f"{r['step']} ({r['quantity']})" for r in rows if not r["passed"]]
+    if failed:
+        print(f"companion demo: FAILED its targets: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    print("companion demo: every row meets its target")
     return 0
+
+
+def _strict(value):
+    """Strict JSON: infinities and NaN become null (the report says what null means)."""
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -37,7 +37,7 @@ class Pipeline:
         else:
             self.model = PhysicalModel.from_vehicle(model_vehicle)
             self.allocator = ForceAllocator(model_vehicle, controller.station.actuator_time_constant_s,
-                                            controller.station.lateral_weight)
+                                            controller.station.lateral_weight, controller.station.thruster_dead_zone)
         self.reset()
 
     def manual(self, cmd, nav: NavEstimate, dt: float) -> tuple[float, ...]:
@@ -80,5 +80,5 @@ class Pipeline:
             res, self.thrust_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.thrust_state, dt)
         else:
             res = self.allocator.allocate(cmd.gains)
-        self.internal = replace(self.internal, limits=res.limits)
+        self.internal = replace(self.internal, limits=res.limits, applied=res.applied)
         return sp, res.pwm_us, diag

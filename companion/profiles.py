@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 
 from companion.config.controller import Controller
 from companion.control import seed002
+from companion.control.disturbance import observe
 from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_smc, rate_smc
 from companion.estimation import NavEstimate
 from companion.frames import ned_to_body
@@ -38,6 +39,22 @@ class ControlInternal:
     yaw_sign: float = 1.0
     surge_ref: float | None = None                         # reference model state (m/s)
     filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
+    applied: dict[str, float] = field(default_factory=dict)   # from the allocator, previous tick
+    observers: dict[str, tuple[float, float]] = field(default_factory=dict)  # loop -> (d estimate, last x)
+
+
+DOB = "dob"
+
+
+def _disturbance(name: str, law: str, bandwidth_rad_s: float, x: float, model_rate: float, internal: ControlInternal,
+                 dt: float, store: dict[str, tuple[float, float]]) -> float:
+    """The observer's estimate for one loop (0 for the seed laws); ``model_rate`` = f(x) + b u_applied."""
+    if law != DOB:
+        return 0.0
+    d, x_prev = internal.observers.get(name, (0.0, None))
+    d = observe(d, x, x_prev, model_rate, dt, bandwidth_rad_s)
+    store[name] = (d, x)
+    return d
 
 
 def _filtered(name: str, value: float, time_constant_s: float, internal: ControlInternal, dt: float,
@@ -99,44 +116,74 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     surge_ref = None
     x_cmd = y_cmd = n_cmd = k_cmd = 0.0
     dofs: list[str] = []
+    obs: dict[str, tuple[float, float]] = {}
+    applied = internal.applied
+    a_x, a_y, a_n = applied.get("X", 0.0), applied.get("Y", 0.0), applied.get("N", 0.0)
     if profile == "station-keeping" and sp.hold_north_m is not None:
         en, ee = nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m
         e_x, e_y = ned_to_body(en, ee, nav.heading_rad)
         # unfiltered here: a low-pass inside the position loop costs more phase than the waves do
-        f_x = m.surge_terms(u, v, r) / m.m11
-        x_cmd, ints["along"], d = position_smc(e_x, u, f_x, 1.0 / m.m11, cfg.station.along, ints["along"], dt,
-                                               _limit(internal, "X"))
+        g = cfg.station.along
+        uf = _filtered("along", u, g.measurement_filter_s, internal, dt, filt)
+        f_x = m.surge_terms(uf, v, r) / m.m11
+        d_x = _disturbance("along", g.law, g.observer_bandwidth_rad_s, uf, f_x + a_x / m.m11, internal, dt, obs)
+        # dob: the hull's own damping is left to damp (the reference velocity is 0), not cancelled
+        x_cmd, ints["along"], d = position_smc(e_x, uf, 0.0 if g.law == DOB else f_x, 1.0 / m.m11, g, ints["along"],
+                                               dt, _limit(internal, "X"), d_x)
         _diag(diag, "along", d)
-        f_y = m.t2 * m.sway_terms(u, v, r) + m.t3 * m.yaw_terms(u, v, r)
-        y_cmd, ints["lateral"], d = position_smc(e_y, v, f_y, m.t2, cfg.station.lateral, ints["lateral"], dt,
-                                                 _limit(internal, "Y"))
+        diag["along_d"] = d_x
+        g = cfg.station.lateral
+        vf = _filtered("lateral", v, g.measurement_filter_s, internal, dt, filt)
+        f_y = m.t2 * m.sway_terms(uf, vf, r) + m.t3 * m.yaw_terms(uf, vf, r)
+        d_y = _disturbance("lateral", g.law, g.observer_bandwidth_rad_s, vf, f_y + m.t2 * a_y + m.t3 * a_n,
+                           internal, dt, obs)
+        y_cmd, ints["lateral"], d = position_smc(e_y, vf, 0.0 if g.law == DOB else f_y, m.t2, g, ints["lateral"], dt,
+                                                 _limit(internal, "Y"), d_y)
         _diag(diag, "lateral", d)
+        diag["lateral_d"] = d_y
         dofs += ["X", "Y"]
     elif sp.surge_m_s is not None:
-        uf = _filtered("surge", u, cfg.surge.measurement_filter_s, internal, dt, filt)
-        f = m.surge_terms(uf, v, r) / m.m11
+        g = cfg.surge
+        uf = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
         ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
         surge_ref = ref
-        x_cmd, ints["surge"], d = rate_smc(uf, ref, f, 1.0 / m.m11, cfg.surge, ints["surge"], dt, x_d_dot=ref_dot,
-                                           limit=_limit(internal, "X"))
+        f = m.surge_terms(uf, v, r) / m.m11
+        d_u = _disturbance("surge", g.law, g.observer_bandwidth_rad_s, uf, f + a_x / m.m11, internal, dt, obs)
+        if g.law == DOB:  # the model on the reference: feed-forward, no feedback of the measurement through it
+            f = m.surge_terms(ref, v, r) / m.m11
+        x_cmd, ints["surge"], d = rate_smc(uf, ref, f, 1.0 / m.m11, g, ints["surge"], dt, x_d_dot=ref_dot,
+                                           limit=_limit(internal, "X"), disturbance=d_u)
         _diag(diag, "surge", d, ref)
+        diag["surge_d"] = d_u
         dofs.append("X")
     if sp.heading_rad is not None and "yaw" in m.vehicle.dofs:
         r_d = _yaw_rate_setpoint(cfg, nav, sp, ints, dt)
+        g = cfg.yaw_rate
+        r = _filtered("yaw_rate", r, g.measurement_filter_s, internal, dt, filt)
         f = m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r)
-        n_cmd, ints["yaw_rate"], d = rate_smc(r, r_d, f, m.t5, cfg.yaw_rate, ints["yaw_rate"], dt,
-                                              limit=_limit(internal, "N"))
+        d_r = _disturbance("yaw_rate", g.law, g.observer_bandwidth_rad_s, r, f + m.t5 * a_n + m.t4 * a_y,
+                           internal, dt, obs)
+        if g.law == DOB:
+            f = m.t4 * m.sway_terms(u, v, r_d) + m.t5 * m.yaw_terms(u, v, r_d)
+        n_cmd, ints["yaw_rate"], d = rate_smc(r, r_d, f, m.t5, g, ints["yaw_rate"], dt,
+                                              limit=_limit(internal, "N"), disturbance=d_r)
         _diag(diag, "yaw_rate", d, r_d)
+        diag["yaw_rate_d"] = d_r
         diag["heading_sp"] = sp.heading_rad
         dofs.append("N")
     if profile == "surge-roll" and sp.roll_rate_rad_s is not None:
-        f = m.roll_terms(nav.roll_rad, nav.roll_rate_rad_s) / m.m44
-        k_cmd, ints["roll_rate"], d = rate_smc(nav.roll_rate_rad_s, sp.roll_rate_rad_s, f, 1.0 / m.m44, cfg.roll_rate,
-                                               ints["roll_rate"], dt, limit=_limit(internal, "K"))
+        g, p = cfg.roll_rate, nav.roll_rate_rad_s
+        f = m.roll_terms(nav.roll_rad, p) / m.m44
+        d_p = _disturbance("roll_rate", g.law, g.observer_bandwidth_rad_s, p, f + applied.get("K", 0.0) / m.m44,
+                           internal, dt, obs)
+        if g.law == DOB:
+            f = m.roll_terms(nav.roll_rad, sp.roll_rate_rad_s) / m.m44
+        k_cmd, ints["roll_rate"], d = rate_smc(p, sp.roll_rate_rad_s, f, 1.0 / m.m44, g, ints["roll_rate"], dt,
+                                               limit=_limit(internal, "K"), disturbance=d_p)
         _diag(diag, "roll_rate", d, sp.roll_rate_rad_s)
         dofs.append("K")
     cmd = Command("force", (x_cmd, y_cmd, n_cmd, k_cmd), tuple(dofs))
-    return cmd, replace(internal, integrals=ints, surge_ref=surge_ref, filtered=filt), diag
+    return cmd, replace(internal, integrals=ints, surge_ref=surge_ref, filtered=filt, observers=obs), diag
 
 
 def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
@@ -148,32 +195,49 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
     u, r = nav.surge_m_s, nav.yaw_rate_rad_s
     if profile == "station-keeping" and sp.hold_north_m is not None and cfg.station.law == "seed002":
         return _seed002_dps(m, cfg.station.seed002, nav, sp, internal, dt)
+    obs: dict[str, tuple[float, float]] = {}
+    applied = internal.applied
     if profile == "station-keeping" and sp.hold_north_m is not None:
         e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
         e_gain, tau = m.gain_and_tau("surge", -e_x)
-        gains["surge"], ints["along"], d = position_smc(e_x, u, -u / tau, e_gain / tau, cfg.station.along,
-                                                        ints["along"], dt, _limit(internal, "surge"))
+        g = cfg.station.along
+        d_x = _disturbance("along", g.law, g.observer_bandwidth_rad_s, u,
+                           (e_gain * applied.get("surge", 0.0) - u) / tau, internal, dt, obs)
+        gains["surge"], ints["along"], d = position_smc(e_x, u, 0.0 if g.law == DOB else -u / tau, e_gain / tau, g,
+                                                        ints["along"], dt, _limit(internal, "surge"), d_x)
         _diag(diag, "along", d)
     elif sp.surge_m_s is not None:
         e_gain, tau = m.gain_and_tau("surge", sp.surge_m_s)
         ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
         surge_ref = ref
-        u = _filtered("surge", u, cfg.surge.measurement_filter_s, internal, dt, filt)
-        gains["surge"], ints["surge"], d = rate_smc(u, ref, -u / tau, e_gain / tau, cfg.surge,
-                                                    ints["surge"], dt, x_d_dot=ref_dot, limit=_limit(internal, "surge"))
+        g = cfg.surge
+        u = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
+        d_u = _disturbance("surge", g.law, g.observer_bandwidth_rad_s, u,
+                           (e_gain * applied.get("surge", 0.0) - u) / tau, internal, dt, obs)
+        # dob: -ref/tau is the feed-forward; the seed law's -u/tau feeds the measured speed back
+        # through 1/E, which runs away when E is underestimated (issue 11)
+        f = -(ref if g.law == DOB else u) / tau
+        gains["surge"], ints["surge"], d = rate_smc(u, ref, f, e_gain / tau, g, ints["surge"], dt, x_d_dot=ref_dot,
+                                                    limit=_limit(internal, "surge"), disturbance=d_u)
         _diag(diag, "surge", d, ref)
+        diag["surge_d"] = d_u
     yaw_sign = internal.yaw_sign
     if sp.heading_rad is not None and m.vehicle.yaw is not None:
         r_d = _yaw_rate_setpoint(cfg, nav, sp, ints, dt)
         if abs(r_d) > 1e-3:
             yaw_sign = 1.0 if r_d > 0 else -1.0
         e_gain, tau = m.gain_and_tau("yaw", yaw_sign)
-        gains["yaw"], ints["yaw_rate"], d = rate_smc(r, r_d, -r / tau, e_gain / tau, cfg.yaw_rate,
-                                                     ints["yaw_rate"], dt, limit=_limit(internal, "yaw"))
+        g = cfg.yaw_rate
+        d_r = _disturbance("yaw_rate", g.law, g.observer_bandwidth_rad_s, r,
+                           (e_gain * applied.get("yaw", 0.0) - r) / tau, internal, dt, obs)
+        gains["yaw"], ints["yaw_rate"], d = rate_smc(r, r_d, -(r_d if g.law == DOB else r) / tau, e_gain / tau, g,
+                                                     ints["yaw_rate"], dt, limit=_limit(internal, "yaw"),
+                                                     disturbance=d_r)
+        diag["yaw_rate_d"] = d_r
         _diag(diag, "yaw_rate", d, r_d)
         diag["heading_sp"] = sp.heading_rad
     return Command("gain", gains=gains), replace(internal, integrals=ints, yaw_sign=yaw_sign, surge_ref=surge_ref,
-                                                       filtered=filt), diag
+                                                       filtered=filt, observers=obs), diag
 
 
 def _seed002_dps(m: FirstOrderModel, g, nav, sp, internal, dt):

@@ -15,8 +15,8 @@ import numpy as np
 from companion.config.controller import Controller
 from companion.config.mission import Mission
 from companion.config.vehicle import Vehicle
-from companion.estimation import NavEstimate
-from companion.frames import (EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned)
+from companion.estimation import EARTH_RADIUS_M, AttitudeObservation, GpsObservation, NavEstimate, update
+from companion.frames import (EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned, wrap_pi)
 from companion.pipeline import Pipeline
 from sitl.environment import EnvironmentConfig
 from sitl.vessel import DEFAULT_DT_S, Vessel
@@ -45,6 +45,47 @@ class LinkImpairment:
     seed: int = 0
 
 
+@dataclass(frozen=True)
+class SensorNoise:
+    """What the autopilot tells the companion instead of the truth, as the SITL's sensors do
+    (``SIM_GPS_NOISE``, ``SIM_GPS_VNOISE``, ``SIM_GPS_HZ``, ``SIM_ATT_NOISE``, ``SIM_GYR_NOISE``):
+    GPS fixes at ``gps_hz`` through the companion's own estimator, noisy attitude every tick."""
+    gps_noise_m: float = 0.3
+    gps_velocity_noise_m_s: float = 0.05
+    gps_hz: float = 5.0
+    heading_noise_deg: float = 0.2
+    yaw_rate_noise_deg_s: float = 0.3
+
+
+class _Sensed:
+    """The companion's view of the plant through noisy sensors and its estimator (seeded)."""
+
+    def __init__(self, noise: SensorNoise, seed: int, home=DEFAULT_HOME):
+        self.noise, self.home = noise, home
+        self.rng = np.random.default_rng([seed, 11])
+        self.est = NavEstimate(origin=home)
+        self.next_fix_s = 0.0
+
+    def estimate(self, x, t_s: float) -> NavEstimate:
+        n = self.noise
+        gps = []
+        if t_s >= self.next_fix_s - 1e-9:
+            self.next_fix_s += 1.0 / n.gps_hz
+            vn, ve = body_to_ned(x[SURGE], x[SWAY], x[HEADING])
+            vn += self.rng.normal(0.0, n.gps_velocity_noise_m_s)
+            ve += self.rng.normal(0.0, n.gps_velocity_noise_m_s)
+            north = x[NORTH] + self.rng.normal(0.0, n.gps_noise_m)
+            east = x[EAST] + self.rng.normal(0.0, n.gps_noise_m)
+            lat = self.home[0] + math.degrees(north / EARTH_RADIUS_M)
+            lon = self.home[1] + math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(self.home[0]))))
+            gps.append(GpsObservation(t_s, lat, lon, math.hypot(vn, ve), math.degrees(math.atan2(ve, vn)) % 360.0,
+                                      3, 0.8 + 0.2 * n.gps_noise_m))
+        att = AttitudeObservation(t_s, x[ROLL], wrap_pi(x[HEADING] + self.rng.normal(0.0, math.radians(n.heading_noise_deg))),
+                                  x[ROLL_RATE], x[YAW_RATE] + self.rng.normal(0.0, math.radians(n.yaw_rate_noise_deg_s)))
+        self.est = update(self.est, t_s, gps, [att])
+        return self.est
+
+
 @dataclass
 class Trace:
     t: np.ndarray
@@ -56,7 +97,8 @@ class Trace:
 
 def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, mission: Mission,
                     environment: EnvironmentConfig | None = None, seed: int = 0,
-                    initial_state=None, plant_dt_s: float = DEFAULT_DT_S, link: LinkImpairment | None = None) -> Trace:
+                    initial_state=None, plant_dt_s: float = DEFAULT_DT_S, link: LinkImpairment | None = None,
+                    sensors: SensorNoise | None = None) -> Trace:
     vessel = Vessel(plant, environment, dt_s=plant_dt_s, seed=seed)
     vessel.reset(state=initial_state)
     pipe = Pipeline(model_vehicle, controller, mission)
@@ -68,6 +110,7 @@ def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, missi
     telemetry = collections.deque(maxlen=link.delay_ticks + 1)
     commands = collections.deque([pipe.neutral()] * (link.delay_ticks + 1), maxlen=link.delay_ticks + 1)
     seen, applied = None, pipe.neutral()
+    sensed = _Sensed(sensors, seed) if sensors is not None else None
     ts, xs, ps, sps, diags = [], [], [], [], []
     while vessel.time_s < total - 1e-9 and not pipe.progress.done:
         measured = list(vessel.state)
@@ -77,7 +120,8 @@ def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, missi
         telemetry.append(measured)
         if seen is None or rng.random() >= link.loss:
             seen = telemetry[0]
-        sp, pwm, diag = pipe.tick(truth_estimate(seen), vessel.time_s, dt)
+        nav = truth_estimate(seen) if sensed is None else sensed.estimate(seen, vessel.time_s)
+        sp, pwm, diag = pipe.tick(nav, vessel.time_s, dt)
         commands.append(pwm)
         if rng.random() >= link.loss:
             applied = commands[0]

@@ -14,6 +14,10 @@ from companion.config.schema import (ConfigError, choice, load_yaml_file, number
 
 PROFILES = ("surge-heading", "surge-roll", "station-keeping", "waypoints")
 BOUNDARY = ("sat", "sigmoid")
+LAWS = ("seed", "dob")
+LAW_DOC = ("seed: the paper's law as written (the switching gain alone rejects what the model does not know); "
+           "dob: the disturbance observer's estimate is cancelled in the equivalent control and the model is "
+           "evaluated on the reference (companion/control/disturbance.py)")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -31,6 +35,9 @@ class SmcGains:
     reference_time_constant_s: float = number(0.0, 600.0, default=0.0,
                                               doc="first-order reference model for set-point steps (0 = raw step); "
                                                   "match it to slow actuators")
+    law: str = choice(LAWS, default="seed", doc=LAW_DOC)
+    observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
+                                             doc="dob: bandwidth of the disturbance observer")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +60,12 @@ class PositionSmc:
     alpha: float = number(1e-6, 1e4, default=0.5, doc="sigma/(|sigma| + alpha) boundary")
     max_speed_m_s: float = number(0.01, 20.0, default=0.5, doc="limits e_dot used in sigma far from the point")
     integral_limit_m_s: float = number(0.0, 1e4, default=20.0, doc="|integral(e)| bound, m s")
+    measurement_filter_s: float = number(0.0, 60.0, default=0.0,
+                                         doc="first-order low-pass on the measured velocity (0 = none): a wave "
+                                             "filter, so slow thrusters do not answer first-order wave motion")
+    law: str = choice(LAWS, default="seed", doc=LAW_DOC)
+    observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
+                                             doc="dob: bandwidth of the disturbance observer")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -80,6 +93,10 @@ class StationKeeping:
     lateral: PositionSmc = field(default_factory=PositionSmc)
     actuator_time_constant_s: float = number(0.05, 30.0, default=1.0,
                                              doc="slow thrusters are overdriven to respond in this time")
+    thruster_dead_zone: float = number(0.0, 0.2, default=0.0,
+                                       doc="thrust commands below this share of a thruster's maximum stay neutral: "
+                                           "a small command would jump the dead band on every sign change of "
+                                           "the sensor noise and dither the thruster")
     lateral_weight: float = number(0.0, 1.0, default=1.0,
                                    doc="allocation priority of the sway force against yaw (a bow thruster "
                                        "that also yaws the hull gets little)")

@@ -56,12 +56,13 @@ def _integrate(integral: float, s: float, dt: float, limit: int, b: float, bound
 
 
 def rate_smc(x: float, x_d: float, f: float, b: float, gains: SmcGains, integral: float, dt: float,
-             x_d_dot: float = 0.0, limit: int = 0) -> tuple[float, float, SmcDiagnostics]:
-    """Returns (command u, new integral, diagnostics)."""
+             x_d_dot: float = 0.0, limit: int = 0, disturbance: float = 0.0) -> tuple[float, float, SmcDiagnostics]:
+    """Returns (command u, new integral, diagnostics).  ``disturbance``: the observer's estimate
+    of d in x_dot = f + b u + d (0 for the seed laws)."""
     s = x - x_d
     ki = gains.integral_per_s
     surface = s + ki * integral
-    u_eq = (x_d_dot - f - ki * s) / b
+    u_eq = (x_d_dot - f - disturbance - ki * s) / b
     k = gains.k if gains.k is not None else abs(gains.eta / b)
     # sign(b): the papers write |eta/b| with b > 0; a negative input gain (seed 001's sway with
     # Y_delta < 0 in our rudder convention) needs the push reversed to keep S S_dot < 0
@@ -74,11 +75,12 @@ def rate_smc(x: float, x_d: float, f: float, b: float, gains: SmcGains, integral
 
 
 def position_smc(e: float, e_dot: float, f: float, b: float, g: PositionSmc, integral: float, dt: float,
-                 limit: int = 0) -> tuple[float, float, SmcDiagnostics]:
-    """Seed 002 distance SMC; e, e_dot along one axis; returns (u, new integral, diagnostics)."""
+                 limit: int = 0, disturbance: float = 0.0) -> tuple[float, float, SmcDiagnostics]:
+    """Seed 002 distance SMC; e, e_dot along one axis; returns (u, new integral, diagnostics).
+    ``disturbance``: the observer's estimate of d in e_ddot = f + b u + d (0: the seed law)."""
     e_dot = max(-g.max_speed_m_s, min(g.max_speed_m_s, e_dot)) if abs(e) > 2 * g.s11 * g.max_speed_m_s else e_dot
     sigma = g.s11 * e + g.s12 * e_dot + integral
-    u_eq = -(g.s11 * e_dot + e + g.s12 * f) / (g.s12 * b)
+    u_eq = -(g.s11 * e_dot + e + g.s12 * (f + disturbance)) / (g.s12 * b)
     k = g.k if g.k is not None else abs(g.eta / (g.s12 * b))
     u_sw = -k * (1.0 if b > 0 else -1.0) * boundary(sigma, g.alpha, "sigmoid")
     new_integral = _integrate(integral, e, dt, limit, b, g.integral_limit_m_s)

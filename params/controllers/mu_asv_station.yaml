@@ -2,31 +2,34 @@ name: mu_asv_station
 profile: station-keeping
 rate_hz: 50
 source: >
-  Dynamic positioning of the mu_asv: seed 002's distance SMC with integral servo along and
-  across the hull, heading by a yaw-rate SMC on the bow thruster under a heading loop.
-  The bow thruster yaws the hull as much as it pushes it sideways, so sway gets a low
-  allocation weight: hold station with the bow into the weather.  The slow main drive
-  (13.6 s) is overdriven to respond in ~2 s, serves surge only, and surge set-points pass
-  a reference model matched to it; speed is low-passed (2 s) so the loop does not fight
-  first-order wave motion.  Sliding surfaces S12 s^2 + S11 s + 1 = (2 s + 1)^2: critically
-  damped at the 2 s the overdriven drive responds in; the former (2 s^2 + 3 s + 1) amplified
-  the 0.3 m GPS noise through the estimator (p95 1.3-2.0 m on the heavy plant, now 0.6 m in
-  the lockstep harness with the companion's estimator).  Switching gains exceed the
-  expected disturbances: K = eta m11 = 20 N against ~8 N of wind and wave drift at 10 m/s
-  and Hs 0.3 m.
-  Yaw, built for a lossy, slow link (tests: 20 % loss and 100 ms each way): held into the
-  wind the hull is weathervane-unstable, so the rate loop needs authority (K = eta m33 = 23 N m)
-  and a slope K/phi = 14 N m s/rad, but no more: the former 25 N m s/rad with a rate integral
-  oscillated and lost the heading beyond 60 deg with 0.2 s of loop delay.  No integral in the
-  rate loop (even 0.1/s there loses 32 deg at 160 ms each way); the steady wind moment off the
-  wind is taken by a slow integral in the heading loop instead (30 deg off the wind at 0.3 m/s:
-  mean error 0-3 deg, none: 24 deg).  Lockstep delay harness, 20 % loss each way, p95 heading:
-  0.5 deg without delay, 1.7 deg at 100 ms each way, 5 deg at 160 ms, 20 deg at 200 ms.
-surge: {eta: 0.4, phi: 0.2, integral_per_s: 0.3, reference_time_constant_s: 8, measurement_filter_s: 2}
-yaw_rate: {eta: 3.0, phi: 1.6, boundary: sat, integral_per_s: 0.0}
-heading: {gain_per_s: 0.5, integral_per_s: 0.08, max_yaw_rate_deg_s: 20}
+  Dynamic positioning of the mu_asv with disturbance-observer SMC (law: dob, see
+  companion/control/disturbance.py): each loop cancels an on-line estimate of the lumped
+  disturbance (wind, wave drift, current, model error), so the switching gains only cover the
+  observer's error and every loop is sized from the actuator it drives, not from the sea.
+  Main drive: lag 13.6 s, overdriven by the allocator to respond in 2 s (actuator_time_constant_s).
+  A loop much faster than that is a relay: the former surge loop (eta/phi = 2 /s with a 2 s
+  filter) swung the mains end to end in a ~10 s limit cycle.  Surge: eta/phi = 0.25 /s, one
+  eighth of the drive's bandwidth, observer 0.3 rad/s, a 5 s reference model, 1 s wave filter.
+  Position (along and across the hull): the loop s^2 (2 s + 1)(1 s + 1) + k_v s + k_p with the
+  2 s drive and a 1 s velocity (wave) filter is best damped (all roots zeta >= 0.7, slowest
+  0.13 /s) at k_v = S11/S12 = 0.15 /s and k_p = 1/S12 = 0.01 /s^2: S12 = 100, S11 = 15.  The
+  former (2 s + 1)^2 surfaces gave k_v = 1 /s, which is unstable behind the drive: in calm water
+  the mains swung +-250 us in a 15 s limit cycle (p95 1.1 m); now 0.2-0.45 m and 46-50 us std.
+  Yaw (bow thruster, 0.3 s): held into the wind the hull is weathervane-unstable and the waves
+  yaw it hard, so the rate loop keeps its authority (K = eta m33 = 15 N m, slope K/phi = 15 N m
+  s/rad, as before) and a 0.3 rad/s observer takes the steady wind and wave moment; the heading
+  loop is proportional (0.5 /s): the observer gives the integral action that the slow heading
+  integral gave.  Sized for the lossy, slow link (tests: 20 % loss and 160 ms each way, p95 0.6-0.75
+  m and 2.9-7.4 deg): a 1 rad/s observer or a slope of 30 N m s/rad loses the heading there
+  (36-56 deg).  A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.
+  thruster_dead_zone 0.01: commands under 1 % of a T200's thrust stay neutral instead of jumping
+  its +-36 us dead band on every sign change of the sensor noise.
+surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}
+yaw_rate: {law: dob, eta: 2.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 0.3}
+heading: {gain_per_s: 0.5, max_yaw_rate_deg_s: 20}
 station:
-  along: {s11: 4.0, s12: 4.0, eta: 0.3, alpha: 0.3}
-  lateral: {s11: 4.0, s12: 4.0, eta: 0.3, alpha: 0.3}
+  along: {law: dob, s11: 15.0, s12: 100.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
+  lateral: {law: dob, s11: 15.0, s12: 100.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   actuator_time_constant_s: 2.0
+  thruster_dead_zone: 0.01
   lateral_weight: 0.05
