@@ -74,12 +74,15 @@ TARGETS = {
 
 
 def moving_mean(t: np.ndarray, y: np.ndarray, window_s: float) -> np.ndarray:
-    """Centred moving mean over ``window_s`` (edges padded with the end values)."""
+    """Centred moving mean over ``window_s``; near the ends, the mean of the samples there are."""
+    y = np.asarray(y, float)
     if len(t) < 3:
         return y
-    n = max(1, int(round(window_s / float(np.median(np.diff(t))))))
-    pad = np.pad(y, (n // 2, n - 1 - n // 2), mode="edge")
-    return np.convolve(pad, np.ones(n) / n, mode="valid")
+    half = max(1, int(round(window_s / float(np.median(np.diff(t))) / 2)))
+    c = np.concatenate(([0.0], np.cumsum(y)))
+    i = np.arange(len(y))
+    lo, hi = np.maximum(0, i - half), np.minimum(len(y), i + half + 1)
+    return (c[hi] - c[lo]) / (hi - lo)
 
 
 def _finite(v: float, digits: int) -> float | None:
