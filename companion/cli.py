@@ -224,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--surge-s", type=float, default=60.0)
     p.add_argument("--yaw-s", type=float, default=15.0)
     p.add_argument("--log", required=True)
-    p.add_argument("--rate", type=float, default=50.0)
+    p.add_argument("--rate", type=float, default=None,
+                   help="Hz (default 50, slower if the autopilot serves attitude slower)")
     p.add_argument("--sysid", type=int, default=255)
     p.add_argument("--clock", choices=("wall", "vehicle"), default="wall")
     p.add_argument("--speedup", type=float, default=1.0)

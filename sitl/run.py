@@ -143,7 +143,7 @@ def cmd_run(args) -> int:
     if not args.speedup > 0:
         print("sitl: --speedup must be > 0", file=sys.stderr)
         return 2
-    ap = Autopilot(vehicle, env, seed=args.seed, home=home)
+    ap = Autopilot(vehicle, env, seed=args.seed, home=home, firmware=args.firmware_version)
     for item in args.param:
         name, _, value = item.partition("=")
         try:
@@ -191,6 +191,10 @@ def add_run_parser(sub) -> None:
     p.add_argument("--waves", metavar="HS_M[,PEAK_PERIOD_S[,FROM_DEG]]")
     p.add_argument("--current", metavar="SPEED_M_S,TO_DEG")
     p.add_argument("--home", default="35.0,139.8,0,0", metavar="LAT,LON,ALT,HEADING")
+    p.add_argument("--firmware-version", choices=("bundled", "4.6", "4.7"), default="bundled",
+                   help="ArduPilot behaviour: 4.6 has SYSID_MYGCS, 4.7 (master) MAV_GCS_SYSID; both a 50 Hz "
+                        "SCHED_LOOP_RATE (SET_MESSAGE_INTERVAL above 40 Hz DENIED) and the EKF using GPS "
+                        "35 s after the first fix; bundled: SYSID_MYGCS, 400 Hz loop, GPS used at once")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at boot")
     p.add_argument("--signing-key", help="MAVLink 2 signing: a file with the passphrase (key = its SHA-256); "
                                          "unsigned or wrongly signed commands and overrides are then refused")

@@ -32,6 +32,7 @@ class FirstOrderAxis:
 class IdentifiedActuator:
     name: str = text()
     servo_function: int = integer(0, 200, default=0)
+    servo_channel: int = integer(0, 32, default=0, doc="the SERVOn it is wired to; only --output servo needs it")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -129,8 +129,13 @@ class Actuator:
     drag_coefficient_per_rad2: float = number(0.0, 10.0, default=0.0)
     # roll-moment actuators (fins / moving mass)
     max_moment_n_m: float = number(0.0, 1.0e5, default=0.0)
-    # the ArduPilot output function the SITL assigns to this actuator's servo channel
+    # The ArduPilot output function (SERVOn_FUNCTION) that drives this actuator: the companion
+    # finds its SERVOn by this function at connect (companion.firmware.bind_outputs).
     servo_function: int = integer(0, 200, default=0)
+    # Which SERVOn it is wired to: the bundled SITL wires it there (0: its position + 1);
+    # the companion uses it only for --output servo (function 0 names no output) and to
+    # name the output in a fix it suggests.
+    servo_channel: int = integer(0, 32, default=0)
     source: str = text(default="")
 
 
@@ -195,6 +200,9 @@ def parse_vehicle(data: dict, file: str | Path) -> Vehicle:
         raise ConfigError(file, "actuators", "actuator names must be unique")
     for i, a in enumerate(vehicle.actuators):
         _check_actuator(a, file, f"actuators[{i}]")
+    wired = [a.servo_channel or i + 1 for i, a in enumerate(vehicle.actuators)]
+    if len(set(wired)) != len(wired):
+        raise ConfigError(file, "actuators", f"two actuators on one servo channel ({wired}); set distinct servo_channel")
     return vehicle
 
 

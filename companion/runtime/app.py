@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from pymavlink import mavutil
 
-from companion import manual, safety
+from companion import firmware, manual, safety
 from companion.config.controller import Controller
 from companion.config.mission import Mission
 from companion.estimation import AttitudeObservation, EstimatorParams, GpsObservation, NavEstimate, update
@@ -32,12 +32,18 @@ log = logging.getLogger("companion")
 
 ROVER_MANUAL, SUB_MANUAL = 0, 19
 STREAMS_HZ = {"GPS_RAW_INT": 5.0, "GLOBAL_POSITION_INT": 10.0, "SYS_STATUS": 1.0, "RC_CHANNELS": 10.0,
-              "SERVO_OUTPUT_RAW": 10.0, "SYSTEM_TIME": 2.0, "HOME_POSITION": 0.2}
+              "SERVO_OUTPUT_RAW": 10.0, "SYSTEM_TIME": 2.0, "HOME_POSITION": 0.2, "EKF_STATUS_REPORT": 2.0}
 MSG_IDS = {"ATTITUDE": 30, "GPS_RAW_INT": 24, "GLOBAL_POSITION_INT": 33, "SYS_STATUS": 1, "RC_CHANNELS": 65,
-           "SERVO_OUTPUT_RAW": 36, "SYSTEM_TIME": 2, "HOME_POSITION": 242}
+           "SERVO_OUTPUT_RAW": 36, "SYSTEM_TIME": 2, "HOME_POSITION": 242, "EKF_STATUS_REPORT": 193}
+PARAM_ASKS = 4              # PARAM_REQUEST_READs per name before a silent name counts as absent
+PARAM_BATCH = 10            # reads in flight at once (ArduPilot queues only a few)
+ACK_TIMEOUT_S = 0.5         # wall seconds for one COMMAND_ACK
+ACK_TRIES = 3
+NAV_READY_TIMEOUT_S = 120.0  # vehicle seconds: real Rover's EKF takes ~20-40 s after boot to use GPS
 
 
 HEARTBEAT_STATE_MAX_AGE_S = 5.0  # the arming state and mode come only with HEARTBEAT
+RELEASE_REPEAT_S = 0.3  # vehicle seconds of repeated release frames at the end
 TRANSFER_S = 2.0  # after MANUAL -> AUTO, outputs move at most the configured slew per tick for this long
 
 
@@ -79,6 +85,7 @@ class Companion:
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
+        self.rate_explicit = rate_hz is not None  # --rate given: refuse rather than run slower
         if not 10.0 <= self.rate_hz <= 200.0:
             raise StartupError(f"--rate {self.rate_hz:g} Hz: allowed 10 .. 200 Hz")
         self.period_s = 1.0 / self.rate_hz
@@ -123,6 +130,15 @@ class Companion:
         self._overrun_fault = False
         self._att_count = 0
         self._stream_check_at: float | None = None
+        self.gcs_sysid: firmware.GcsSysid | None = None
+        self.binding: firmware.OutputBinding | None = None
+        self._binding_problems: tuple[str, ...] = ()
+        self.stream_results: dict[str, tuple[float, int]] = {}  # name -> (Hz asked last, MAV_RESULT)
+        self.attitude_served_hz: float | None = None
+        self.ekf_flags: int | None = None
+        self.prearm_ok: bool | None = None
+        self._acks: list = []
+        self._last_fix: int | None = None
 
     # ----- connection -----------------------------------------------------------------------
     def _pump(self) -> list:
@@ -160,6 +176,13 @@ class Companion:
             self.params[m.param_id] = float(m.param_value)
         elif t == "STATUSTEXT":
             self.statustexts.append(m.text)
+        elif t == "COMMAND_ACK":
+            self._acks.append(m)
+        elif t == "EKF_STATUS_REPORT" and m.get_srcComponent() == 1:
+            self.ekf_flags = int(m.flags)
+        elif t == "SYS_STATUS" and m.get_srcComponent() == 1:
+            if m.onboard_control_sensors_present & firmware.MAV_SYS_STATUS_PREARM_CHECK:
+                self.prearm_ok = bool(m.onboard_control_sensors_health & firmware.MAV_SYS_STATUS_PREARM_CHECK)
         elif t == "RC_CHANNELS":
             self._rc = {i: getattr(m, f"chan{i}_raw") for i in range(1, 19)}
 
@@ -173,21 +196,36 @@ class Companion:
             time.sleep(0.005)
         raise StartupError(f"timed out after {timeout_s:g} s waiting for {what}")
 
-    def _read_params(self, names: list[str], timeout_s: float = 10.0) -> None:
+    def _read_params(self, names: list[str], optional: tuple[str, ...] = (), timeout_s: float = 15.0) -> None:
+        """PARAM_REQUEST_READ by name, a few in flight at a time, each asked up to PARAM_ASKS
+        times.  ArduPilot stays silent for a name it does not have, so an ``optional`` name
+        that never answers is simply absent; a required one is refused with the right words."""
         mav, tgt = self.link.mav, self.link.target_system
+        wanted = list(dict.fromkeys(list(names) + list(optional)))
+        asks = {n: 0 for n in wanted}
+        answered_before = len(self.params)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
-            missing = [n for n in names if n not in self.params]
-            if not missing:
-                return
-            for n in missing[:20]:
+            pending = [n for n in wanted if n not in self.params and asks[n] < PARAM_ASKS]
+            if not pending:
+                break
+            batch = sorted(pending, key=lambda n: asks[n])[:PARAM_BATCH]
+            for n in batch:
                 self.link.send(mav.param_request_read_encode(tgt, 1, n.encode(), -1))
-            t_batch = time.monotonic() + 0.3
-            while time.monotonic() < t_batch:
+                asks[n] += 1
+            t_batch = time.monotonic() + 0.25
+            while time.monotonic() < t_batch and not all(n in self.params for n in batch):
+                self.link.heartbeat_if_due()
                 self._pump()
-                time.sleep(0.005)
+                time.sleep(0.003)
+        t_late = time.monotonic() + 0.3  # the last replies of a slow link
+        while time.monotonic() < t_late and any(n not in self.params for n in names):
+            self._pump()
+            time.sleep(0.005)
         missing = [n for n in names if n not in self.params]
-        raise StartupError(f"the autopilot did not answer for parameters {', '.join(missing[:8])}")
+        if missing:
+            answered_any = len(self.params) > answered_before or any(n in self.params for n in wanted)
+            raise StartupError(firmware.missing_params_message(missing, answered_any, PARAM_ASKS))
 
     def _wanted_streams(self) -> dict[str, float]:
         return dict(STREAMS_HZ, ATTITUDE=self.rate_hz)   # attitude at the loop's rate, the rest slower
@@ -220,25 +258,82 @@ class Companion:
         self._att.clear()
         self._announce("autopilot back: streams requested again")
 
-    def _request_streams(self) -> None:
+    def _interval_command(self, name: str, hz: float) -> int | None:
+        """One SET_MESSAGE_INTERVAL and its COMMAND_ACK (ArduPilot's ACK does not name the
+        message, so one at a time); the MAV_RESULT, or None when no ACK came."""
         mav, tgt = self.link.mav, self.link.target_system
-        wanted = self._wanted_streams()
-        self._send_stream_requests(wanted)
-        accepted = answered = 0
-        deadline = time.monotonic() + 2.0
-        while time.monotonic() < deadline and answered < len(wanted):
-            for m in self._pump():
-                if m.get_type() == "COMMAND_ACK" and m.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-                    answered += 1
-                    accepted += m.result == mavutil.mavlink.MAV_RESULT_ACCEPTED
-            time.sleep(0.005)
-        if not accepted:  # an older autopilot: fall back to the stream groups
+        for _ in range(ACK_TRIES):
+            self._acks.clear()
+            self.link.send(mav.command_long_encode(tgt, 1, mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                                   MSG_IDS[name], 1e6 / hz, 0, 0, 0, 0, 0))
+            deadline = time.monotonic() + ACK_TIMEOUT_S
+            while time.monotonic() < deadline:
+                self.link.heartbeat_if_due()
+                self._pump()
+                for a in self._acks:
+                    if a.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+                        return int(a.result)
+                time.sleep(0.002)
+        return None
+
+    def _request_streams(self) -> None:
+        """Each stream's ACK checked; ATTITUDE falls back to the fastest rate accepted and the
+        loop follows it (or refuses with the fix, see ``firmware.decide_loop_rate``)."""
+        mav, tgt = self.link.mav, self.link.target_system
+        accepted_att: float | None = None
+        for hz in firmware.rate_candidates_hz(self.rate_hz):
+            result = self._interval_command("ATTITUDE", hz)
+            self.stream_results["ATTITUDE"] = (hz, -1 if result is None else result)
+            if result == mavutil.mavlink.MAV_RESULT_ACCEPTED:
+                accepted_att = hz
+                break
+            denied = [t for t in self.statustexts[-4:] if "too fast" in t or "SCHED_LOOP_RATE" in t]
+            log.warning("ATTITUDE at %g Hz: %s%s", hz, "no COMMAND_ACK" if result is None else f"MAV_RESULT {result}",
+                        f" ({' '.join(denied)})" if denied else "")
+            if result is None or result not in (mavutil.mavlink.MAV_RESULT_DENIED,):
+                break  # no answer, or not a rate problem: slower will not help
+        for name, hz in STREAMS_HZ.items():
+            result = self._interval_command(name, hz)
+            self.stream_results[name] = (hz, -1 if result is None else result)
+        served = ", ".join(f"{n} {hz:g} Hz {'ok' if r == 0 else ('no ACK' if r < 0 else f'result {r}')}"
+                           for n, (hz, r) in self.stream_results.items())
+        log.info("streams: %s", served)
+        if not any(r == 0 for _, r in self.stream_results.values()):  # an older autopilot: the stream groups
             log.warning("SET_MESSAGE_INTERVAL not accepted; falling back to REQUEST_DATA_STREAM")
             for stream, hz in ((mavutil.mavlink.MAV_DATA_STREAM_EXTRA1, self.rate_hz),
                                (mavutil.mavlink.MAV_DATA_STREAM_EXTENDED_STATUS, 5),
                                (mavutil.mavlink.MAV_DATA_STREAM_POSITION, 10),
                                (mavutil.mavlink.MAV_DATA_STREAM_RC_CHANNELS, 10)):
                 self.link.send(mav.request_data_stream_encode(tgt, 1, stream, int(hz), 1))
+            return
+        decision = firmware.decide_loop_rate(self.rate_hz, accepted_att, self.rate_explicit)
+        if decision.outcome is firmware.RateOutcome.REFUSED:
+            raise StartupError(decision.message)
+        if decision.outcome is firmware.RateOutcome.FOLLOWED:
+            log.warning("%s", decision.message)
+            self._set_rate(decision.loop_hz)
+        else:
+            log.info("%s", decision.message)
+
+    def _set_rate(self, hz: float) -> None:
+        self.rate_hz = hz
+        self.period_s = 1.0 / hz
+        self.stats = LoopStats(self.period_s / max(1e-9, getattr(self.clock, 'speedup', 1.0)))
+
+    def _measure_attitude_rate(self, span_s: float = 1.0) -> float:
+        """ATTITUDE messages per vehicle second over ``span_s``: what is served, not what was accepted."""
+        stamps: list[float] = []
+        t_end = self.clock.now() + span_s
+        wall_end = time.monotonic() + span_s / max(1.0, self.clock.speedup) + 2.0
+        while self.clock.now() < t_end and time.monotonic() < wall_end:
+            self.link.heartbeat_if_due()
+            self._pump()
+            stamps += [a.stamp_s for a in self._att]
+            self._att.clear()
+            time.sleep(0.002)
+        if len(stamps) < 2 or stamps[-1] <= stamps[0]:
+            return 0.0
+        return (len(stamps) - 1) / (stamps[-1] - stamps[0])
 
     def manual_mode(self) -> int:
         return SUB_MANUAL if self.frame == "sub" else ROVER_MANUAL
@@ -247,12 +342,17 @@ class Companion:
         if self.link.conn is None and not self.link.open():
             raise StartupError(f"cannot open {self.link.url}")
         self._wait(lambda: self.link.last_heartbeat is not None, 15.0, "an autopilot heartbeat")
-        n = len(self.vehicle.actuators)
-        names = ["SYSID_MYGCS", "RC_OVERRIDE_TIME", "RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE"]
-        names += [f"SERVO{i}_{k}" for i in range(1, n + 1) for k in ("FUNCTION", "MIN", "MAX", "TRIM", "REVERSED")]
-        names += [f"RC{c}_{k}" for c in range(1, 9) for k in ("MIN", "MAX", "TRIM", "DZ")]
-        names += [f"RC{c}_OPTION" for c in range(1, 17)]
-        self._read_params(names)
+        servo_fn = [f"SERVO{n}_FUNCTION" for n in range(1, firmware.SERVO_CHANNELS_READ + 1)]
+        optional = firmware.GCS_SYSID_PARAMS + ("RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE")
+        optional += tuple(f"RC{c}_{k}" for c in range(1, 9) for k in ("MIN", "MAX", "TRIM", "DZ"))
+        optional += tuple(f"RC{c}_OPTION" for c in range(1, 17))
+        self._read_params(["RC_OVERRIDE_TIME"] + servo_fn, optional=optional)
+        self.gcs_sysid = firmware.resolve_gcs_sysid(self.params)
+        if self.gcs_sysid is not None:
+            log.info("autopilot GCS sysid: %s = %d", self.gcs_sysid.param, self.gcs_sysid.value)
+        self._bind_outputs()
+        if self.binding is not None:
+            self._read_params([f"SERVO{n}_{k}" for n in self.binding.channels for k in ("MIN", "MAX", "TRIM", "REVERSED")])
         # ArduPilot's own override-disable switch (RCx_OPTION 46) is a pilot takeover switch too
         self.pilot_channels += [c for c in range(1, 17) if int(self.params.get(f"RC{c}_OPTION", 0)) == 46]
         self._open_sticks()
@@ -260,14 +360,61 @@ class Companion:
         if problems:
             raise StartupError("; ".join(problems))
         try:
-            self.backend = BACKENDS[self.output_name](n, AutopilotParams(dict(self.params)), self.frame)
+            self.backend = BACKENDS[self.output_name](self.binding.channels, AutopilotParams(dict(self.params)),
+                                                      self.frame)
         except OutputConfigError as exc:
             raise StartupError(str(exc)) from exc
         self._request_streams()
         self._wait(lambda: bool(self._att) and (bool(self._gps) or not self.needs_position()), 10.0,
                    "attitude and GPS telemetry")
+        self.attitude_served_hz = self._measure_attitude_rate()
+        log.info("ATTITUDE served at %.1f Hz (loop %g Hz)", self.attitude_served_hz, self.rate_hz)
+        if self.frame == "boat":
+            self._wait_nav_ready()
         if self.arm:
             self._arm()
+
+    def _bind_outputs(self) -> None:
+        specs = [firmware.ActuatorSpec(a.name, a.servo_function, getattr(a, "servo_channel", 0))
+                 for a in self.vehicle.actuators]
+        functions = {n: int(self.params[f"SERVO{n}_FUNCTION"]) for n in range(1, firmware.SERVO_CHANNELS_READ + 1)
+                     if f"SERVO{n}_FUNCTION" in self.params}
+        result = firmware.bind_outputs(specs, functions, firmware.OutputPath(self.output_name))
+        self.binding, self._binding_problems = result.binding, result.problems
+        if self.binding is not None:
+            log.info("outputs by function: %s", self.binding.describe([a.name for a in self.vehicle.actuators]))
+
+    def _wait_nav_ready(self) -> None:
+        """A mission starts only once the autopilot's EKF uses GPS (and its pre-arm checks pass
+        when we are to arm): until then real Rover's position is junk and it refuses GUIDED."""
+        t0 = self.clock.now()
+        wall_end = time.monotonic() + NAV_READY_TIMEOUT_S / max(1.0, self.clock.speedup) + 10.0
+        last_note = -1.0
+        while True:
+            self.link.heartbeat_if_due()
+            for m in self._pump():
+                if m.get_type() == "GPS_RAW_INT":
+                    self._last_fix = m.fix_type
+            r = firmware.NavReadiness(self.ekf_flags, self._last_fix,
+                                      None if (self.armed or not self.arm) else self.prearm_ok)
+            reasons = firmware.not_ready_reasons(r)
+            waited = self.clock.now() - t0
+            if not reasons:
+                if waited > 0.5:
+                    log.warning("navigation ready after %.1f s (EKF flags %s)", waited,
+                                "n/a" if self.ekf_flags is None else f"0x{self.ekf_flags:x}")
+                return
+            if waited - last_note >= 5.0:
+                last_note = waited
+                log.warning("waiting for the autopilot's navigation: %s", "; ".join(reasons))
+            if waited > NAV_READY_TIMEOUT_S or time.monotonic() > wall_end:
+                texts = "; ".join(self.statustexts[-3:])
+                raise StartupError(f"navigation not ready after {waited:.0f} s: {'; '.join(reasons)}"
+                                   + (f" (autopilot: {texts})" if texts else "")
+                                   + "; check the GPS antenna and wait for a 3D fix before starting")
+            time.sleep(0.01)
+            self._gps.clear()
+            self._att.clear()
 
     def _open_sticks(self) -> None:
         cfg = self.joystick_cfg
@@ -285,14 +432,18 @@ class Companion:
             self.sticks = self.mavlink_sticks
 
     def preflight_problems(self) -> list[str]:
-        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1)."""
-        problems = []
+        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1), and outputs
+        the vehicle file names that the autopilot does not drive."""
+        problems = list(self._binding_problems)
         if self.output_name in ("rc-override", "rc-passthrough", "manual-control"):
-            mygcs = int(self.params.get("SYSID_MYGCS", -1))
-            if mygcs != self.link.sysid:
-                problems.append(f"autopilot SYSID_MYGCS is {mygcs} but the companion sends as sysid {self.link.sysid}: "
-                                f"its overrides would be dropped; set SYSID_MYGCS={self.link.sysid} or run with "
-                                f"--sysid {mygcs}")
+            g = self.gcs_sysid
+            if g is None:
+                problems.append(f"the autopilot has neither {' nor '.join(firmware.GCS_SYSID_PARAMS)}: cannot tell "
+                                "whose overrides it accepts")
+            elif g.value != self.link.sysid:
+                problems.append(f"autopilot {g.param} is {g.value} but the companion sends as sysid {self.link.sysid}: "
+                                f"its overrides would be dropped; set {g.param}={self.link.sysid} or run with "
+                                f"--sysid {g.value}")
             ot = self.params.get("RC_OVERRIDE_TIME", 3.0)
             if ot == 0:
                 problems.append("autopilot RC_OVERRIDE_TIME is 0: overrides are disabled")
@@ -531,16 +682,23 @@ class Companion:
         return self.stats.summary()
 
     def shutdown(self, reason: str) -> None:
-        """Neutral, then release every channel touched, and say why."""
+        """Neutral, then the release repeated for RELEASE_REPEAT_S (one lost frame must not
+        leave a neutral override held for RC_OVERRIDE_TIME), and say why.  ``link.close()``
+        then flushes it before a TCP socket closes."""
         if self.link.conn is not None and self.backend is not None:
             self._announce(f"stop: {reason}")
             mav, tgt = self.link.mav, self.link.target_system
-            t_end = time.monotonic() + self.safety_params.neutral_hold_s / max(1.0, self.clock.speedup)
-            while time.monotonic() < t_end:
-                self._send(self.backend.messages(mav, tgt, self.pipeline.neutral()))
-                time.sleep(self.period_s / max(1.0, self.clock.speedup))
-            for _ in range(3):
-                self._send(self.backend.release(mav, tgt))
+            speedup = max(1.0, self.clock.speedup)
+            for frames, hold_s in ((lambda: self.backend.messages(mav, tgt, self.pipeline.neutral()),
+                                    self.safety_params.neutral_hold_s),
+                                   (lambda: self.backend.release(mav, tgt), RELEASE_REPEAT_S)):
+                t_end = time.monotonic() + hold_s / speedup
+                sent = 0
+                while time.monotonic() < t_end or sent < 3:
+                    self._send(frames())
+                    sent += 1
+                    self._pump()  # keep reading: a full receive queue must not stall the sends
+                    time.sleep(self.period_s / speedup)
         if self._csv is not None:
             self._csv_file.close()
             self._csv = None

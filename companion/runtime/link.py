@@ -3,6 +3,7 @@ and a .tlog of both directions that pymavlink's mavlogdump reads."""
 from __future__ import annotations
 
 import logging
+import socket
 import struct
 import time
 from pathlib import Path
@@ -58,6 +59,54 @@ def read_frames(conn) -> list:
     return (conn.mav.parse_buffer(b"".join(chunks)) or []) if chunks else []
 
 
+FLUSH_GRACE_S = 0.15  # after the peer's TCP acknowledged our bytes: time for its loop to read them
+
+
+def _unacked_bytes(sock) -> int | None:
+    try:
+        import fcntl
+        import termios
+        return struct.unpack("i", fcntl.ioctl(sock.fileno(), termios.TIOCOUTQ, b"\0\0\0\0"))[0]
+    except (OSError, ImportError, AttributeError):
+        return None
+
+
+def flush_before_close(conn, timeout_s: float) -> None:
+    """TCP: a close() with unread incoming data sends RST, and the peer drops what it has not
+    read yet (the release frames, once in several runs).  So: half-close (FIN after our data),
+    keep reading, and close only when the peer closed too or has acknowledged every byte and
+    had FLUSH_GRACE_S to read them.  Serial: wait for the output buffer to drain."""
+    sock = getattr(conn, "port", None)
+    if sock is None:
+        return
+    if not isinstance(sock, socket.socket):
+        if hasattr(sock, "flush"):
+            sock.flush()
+        return
+    if sock.type != socket.SOCK_STREAM:
+        return
+    try:
+        sock.shutdown(socket.SHUT_WR)
+    except OSError:
+        return
+    sock.setblocking(False)
+    deadline = time.monotonic() + timeout_s
+    acked_at = None
+    while time.monotonic() < deadline:
+        try:
+            if sock.recv(65536) == b"":
+                return  # the peer closed: it has read everything
+        except BlockingIOError:
+            pass
+        except OSError:
+            return
+        if acked_at is None and _unacked_bytes(sock) == 0:
+            acked_at = time.monotonic()
+        if acked_at is not None and time.monotonic() - acked_at >= FLUSH_GRACE_S:
+            return
+        time.sleep(0.005)
+
+
 class AutopilotLink:
     def __init__(self, url: str, clock, sysid: int = DEFAULT_SYSID, compid: int = MAV_COMP_ID_ONBOARD_COMPUTER,
                  tlog: Path | None = None, signing_key: bytes | None = None):
@@ -104,9 +153,11 @@ class AutopilotLink:
     def mav(self):
         return self.conn.mav
 
-    def close(self) -> None:
+    def close(self, flush_timeout_s: float = 1.0) -> None:
+        """Close after what was sent has reached the autopilot: the last frames are the release."""
         if self.conn is not None:
             try:
+                flush_before_close(self.conn, flush_timeout_s)
                 self.conn.close()
             except OSError:
                 pass

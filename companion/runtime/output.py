@@ -1,8 +1,9 @@
 """Output backends: actuator PWMs to the MAVLink messages that make ArduPilot drive them.
 
-Actuator i of the vehicle file is SERVO(i+1) of the autopilot; at connect each backend
-checks the autopilot's SERVOn_FUNCTION (and RC calibration) so what it sends lands where
-it should, and refuses with the reason otherwise.
+Actuator i of the vehicle file drives ``channels[i]``, the SERVOn found at connect by its
+servo function (``companion.firmware.bind_outputs``, never by position); each backend checks
+the autopilot's SERVOn_FUNCTION (and RC calibration) there so what it sends lands where it
+should, and refuses with the reason otherwise.
   rc-override      Rover sticks (ch1 steering, ch3 throttle; RCIN passthrough channels for
                    the rest) or ArduSub sticks (ch5 forward, ch2 roll, ...), inverting
                    ArduPilot's RC normalisation (trim, dead zone, min/max) and skid mixing.
@@ -60,9 +61,10 @@ def servo_normalised(pwm: float, n: int, p: AutopilotParams) -> float:
 class Backend:
     name = ""
 
-    def __init__(self, n_actuators: int, params: AutopilotParams, frame: str):
-        self.n, self.p, self.frame = n_actuators, params, frame
-        self.functions = [int(params.get(f"SERVO{i + 1}_FUNCTION")) for i in range(n_actuators)]
+    def __init__(self, channels: tuple[int, ...], params: AutopilotParams, frame: str):
+        self.channels, self.p, self.frame = tuple(channels), params, frame
+        self.n = len(self.channels)
+        self.functions = [int(params.get(f"SERVO{n}_FUNCTION")) for n in self.channels]
         self.touched: set[int] = set()
 
     def messages(self, mav, target: int, pwm: tuple[float, ...]) -> list:
@@ -98,20 +100,21 @@ class RcOverrideBackend(RcChannelsBackend):
     def __init__(self, n, params, frame):
         super().__init__(n, params, frame)
         if frame == "sub":
-            bad = [i + 1 for i, f in enumerate(self.functions) if f not in SUB_MOTOR_CHANNEL]
+            bad = [n for n, f in zip(self.channels, self.functions) if f not in SUB_MOTOR_CHANNEL]
         else:
             ok = {GROUND_STEERING, THROTTLE, THROTTLE_LEFT, THROTTLE_RIGHT} | set(range(RCIN1, RCIN16 + 1))
-            bad = [i + 1 for i, f in enumerate(self.functions) if f not in ok]
+            bad = [n for n, f in zip(self.channels, self.functions) if f not in ok]
             if (THROTTLE_LEFT in self.functions) != (THROTTLE_RIGHT in self.functions):
                 raise OutputConfigError("skid steering needs both SERVOn_FUNCTION 73 and 74")
         if bad:
             raise OutputConfigError(f"rc-override cannot reach SERVO{bad} (function "
-                                    f"{[self.functions[b - 1] for b in bad]}); use rc-passthrough or servo")
+                                    f"{[self.functions[self.channels.index(b)] for b in bad]}); "
+                                    "use rc-passthrough or servo")
         self.steer_ch, self.thr_ch = int(params.get("RCMAP_ROLL", 1)), int(params.get("RCMAP_THROTTLE", 3))
 
     def _channels(self, pwm):
         out: dict[int, int] = {}
-        norm = {f: servo_normalised(pwm[i], i + 1, self.p) for i, f in enumerate(self.functions)}
+        norm = {f: servo_normalised(pwm[i], n, self.p) for i, (n, f) in enumerate(zip(self.channels, self.functions))}
         if self.frame == "sub":
             for f, ch in SUB_MOTOR_CHANNEL.items():
                 if f in norm:
@@ -136,7 +139,7 @@ class RcPassthroughBackend(RcChannelsBackend):
 
     def __init__(self, n, params, frame):
         super().__init__(n, params, frame)
-        bad = [i + 1 for i, f in enumerate(self.functions) if not RCIN1 <= f <= RCIN16]
+        bad = [n for n, f in zip(self.channels, self.functions) if not RCIN1 <= f <= RCIN16]
         if bad:
             raise OutputConfigError(f"rc-passthrough needs SERVOn_FUNCTION 51..66 (RCIN1..16) on SERVO{bad}")
 
@@ -149,15 +152,15 @@ class ServoBackend(Backend):
 
     def __init__(self, n, params, frame):
         super().__init__(n, params, frame)
-        bad = [i + 1 for i, f in enumerate(self.functions) if f != 0]
+        bad = [n for n, f in zip(self.channels, self.functions) if f != 0]
         if bad:
             raise OutputConfigError(f"servo output needs SERVOn_FUNCTION 0 (unassigned) on SERVO{bad}; "
                                     "ArduPilot refuses DO_SET_SERVO on assigned outputs")
 
     def messages(self, mav, target, pwm):
-        self.touched.update(range(1, self.n + 1))
-        return [mav.command_long_encode(target, 1, mavutil.mavlink.MAV_CMD_DO_SET_SERVO, 0, i + 1,
-                                        int(round(pwm[i])), 0, 0, 0, 0, 0) for i in range(self.n)]
+        self.touched.update(self.channels)
+        return [mav.command_long_encode(target, 1, mavutil.mavlink.MAV_CMD_DO_SET_SERVO, 0, n,
+                                        int(round(pwm[i])), 0, 0, 0, 0, 0) for i, n in enumerate(self.channels)]
 
     def release(self, mav, target):
         return [mav.command_long_encode(target, 1, mavutil.mavlink.MAV_CMD_DO_SET_SERVO, 0, n,

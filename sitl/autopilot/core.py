@@ -16,8 +16,8 @@ from companion.config.vehicle import Vehicle
 from companion.frames import EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned
 from sitl.autopilot.mission import MissionItem, MissionStore, UploadSession
 from sitl.autopilot.mixer import mix, normalize_rc
-from sitl.autopilot.params import MAX_SERVO_CHANNELS, default_params
-from sitl.autopilot.profiles import profile_for_frame
+from sitl.autopilot.params import MAX_SERVO_CHANNELS, actuator_channels, default_params
+from sitl.autopilot.profiles import FIRMWARES, profile_for_frame
 from sitl.autopilot.rc_input import RcInput
 from sitl.autopilot.sensors import Home, Sensors, ned_to_lat_lon
 from sitl.autopilot.streams import MSG_IDS, StreamSchedule
@@ -45,10 +45,14 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
 
 class Autopilot:
     def __init__(self, vehicle: Vehicle, environment: EnvironmentConfig | None = None, seed: int = 0,
-                 home: Home = Home(35.0, 139.8, 0.0, 0.0), dt_s: float = 0.01):
+                 home: Home = Home(35.0, 139.8, 0.0, 0.0), dt_s: float = 0.01, firmware: str = "bundled"):
         self.vehicle = vehicle
         self.profile = profile_for_frame(vehicle.frame)
-        self.params = default_params(vehicle, self.profile)
+        self.firmware = FIRMWARES[firmware]
+        self.params = default_params(vehicle, self.profile, self.firmware)
+        self.first_fix_s: float | None = None
+        self.ekf_uses_gps = False
+        self.channels = actuator_channels(vehicle)  # SERVOn of each actuator
         self.home = home
         self.vessel = Vessel(vehicle, environment, dt_s=dt_s, seed=seed)
         self.vessel.reset(state=[0.0, 0.0, math.radians(home.heading_deg), 0.0, 0.0, 0.0, 0.0, 0.0])
@@ -87,6 +91,10 @@ class Autopilot:
     @property
     def sysid(self) -> int:
         return int(self.params["SYSID_THISMAV"])
+
+    @property
+    def gcs_sysid(self) -> float:
+        return self.params[self.firmware.gcs_sysid_param]
 
     def add_link(self, link) -> None:
         link.streams = StreamSchedule(self.profile.name)
@@ -155,12 +163,13 @@ class Autopilot:
         self.rc.expire(now, p["RC_OVERRIDE_TIME"])
         self._failsafes(now)
         self.outputs = self._mix()
-        pwm = [float(self.outputs[i]) if self.outputs[i] else 1500.0 for i in range(len(self.vehicle.actuators))]
+        pwm = [float(self.outputs[n - 1]) if self.outputs[n - 1] else 1500.0 for n in self.channels]
         self.vessel.step(pwm)
         self._battery()
         if self.now_s + 1e-9 >= self._next_gps_s:
             self._sample_gps()
             self._next_gps_s += 1.0 / p["SIM_GPS_HZ"]
+            self._ekf()
         self._step_count += 1
         self._pace_params()
         self._telemetry()
@@ -239,6 +248,23 @@ class Autopilot:
         self.sensors.sample_gps(x[NORTH], x[EAST], vn, ve, self.home, bool(p["SIM_GPS_DISABLE"]),
                                 int(p["SIM_GPS_NUMSATS"]), p["SIM_GPS_NOISE"], p["SIM_GPS_VNOISE"])
 
+    def _ekf(self) -> None:
+        """The EKF holds a constant position until ekf_gps_delay_s after the first 3D fix, then
+        fuses GPS while there is a fix (announced as ArduPilot's EKF3 does)."""
+        fix = self.sensors.gps is not None and self.sensors.gps.fix_type >= 3
+        if fix and self.first_fix_s is None:
+            self.first_fix_s = self.now_s
+        uses = fix and self.first_fix_s is not None and self.now_s >= self.first_fix_s + self.firmware.ekf_gps_delay_s
+        if uses and not self.ekf_uses_gps:
+            self.statustext("EKF3 IMU0 is using GPS")
+        elif self.ekf_uses_gps and not uses:
+            self.statustext("EKF3 IMU0 has stopped aiding", mavlink.MAV_SEVERITY_WARNING)
+        self.ekf_uses_gps = uses
+
+    def ekf_flags(self) -> int:
+        # the real Rover's values: 0xa7 (attitude, velocities, constant position) before GPS, 0x33f after
+        return 0x33F if self.ekf_uses_gps else 0xA7
+
     # ----- incoming messages -----------------------------------------------------------------
     def _for_us(self, msg, field: str = "target_system") -> bool:
         target = getattr(msg, field, 0)
@@ -249,7 +275,7 @@ class Autopilot:
         if mtype == "BAD_DATA":
             return
         src = msg.get_srcSystem()
-        if src == self.params["SYSID_MYGCS"] and mtype == "HEARTBEAT":
+        if src == self.gcs_sysid and mtype == "HEARTBEAT":
             self.last_gcs_s = self.now_s
         handler = getattr(self, f"_on_{mtype.lower()}", None)
         if handler is not None:
@@ -259,7 +285,7 @@ class Autopilot:
                 log.warning("refused %s from %d: %s", mtype, src, exc)
 
     def _on_rc_channels_override(self, link, msg) -> None:
-        if msg.get_srcSystem() != self.params["SYSID_MYGCS"] or not self._for_us(msg):
+        if msg.get_srcSystem() != self.gcs_sysid or not self._for_us(msg):
             return
         values = [getattr(msg, f"chan{i}_raw", 0) for i in range(1, 19)]
         if self.rc.apply_override(values, self.now_s, self.params["RC_OVERRIDE_TIME"]):
@@ -267,7 +293,7 @@ class Autopilot:
             self.last_pilot_s = self.now_s
 
     def _on_manual_control(self, link, msg) -> None:
-        if msg.get_srcSystem() != self.params["SYSID_MYGCS"] or not self._for_us(msg, "target"):
+        if msg.get_srcSystem() != self.gcs_sysid or not self._for_us(msg, "target"):
             return
         def pwm(v):  # -1000..1000 -> 1000..2000 us, as ArduPilot's manual_override
             return int(max(1000, min(2000, 1500 + int(v) // 2)))
@@ -366,7 +392,7 @@ class Autopilot:
         elif cmd == mavlink.MAV_CMD_DO_SET_MODE:
             result = self._mode_request(prm[0], prm[1])
         elif cmd == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            result = ACCEPTED if link.streams.set_message_interval(int(prm[0]), prm[1], self.now_s) else FAILED
+            result = self._message_interval(link, int(prm[0]), prm[1])
         elif cmd == mavlink.MAV_CMD_GET_MESSAGE_INTERVAL:
             result = ACCEPTED
             after.append(link.mav.message_interval_encode(int(prm[0]), link.streams.interval_us(int(prm[0]))))
@@ -395,6 +421,15 @@ class Autopilot:
         link.send(link.mav.command_ack_encode(cmd, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
         for m in after:
             link.send(m)
+
+    def _message_interval(self, link, msg_id: int, interval_us: float) -> int:
+        """ArduPilot's cap: an interval (whole ms) under 1.25 main-loop periods is DENIED, said
+        in a STATUSTEXT, and the stream keeps its old rate."""
+        loop_period_us = 1e6 / max(1.0, self.params["SCHED_LOOP_RATE"])
+        if interval_us > 0 and int(interval_us / 1000.0) * 800 < loop_period_us:
+            self.statustext(f"Requested rate for message ID {msg_id} too fast. Increase SCHED_LOOP_RATE")
+            return DENIED
+        return ACCEPTED if link.streams.set_message_interval(msg_id, interval_us, self.now_s) else FAILED
 
     # missions
     def _on_mission_request_list(self, link, msg) -> None:
@@ -591,6 +626,9 @@ class Autopilot:
         if msg_id == mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
             o = self.outputs
             return mav.servo_output_raw_encode(int(self.now_s * 1e6) & 0xFFFFFFFF, 0, *o[:16])
+        if msg_id == mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
+            variance = 0.05 if self.ekf_uses_gps else 0.0
+            return mav.ekf_status_report_encode(self.ekf_flags(), variance, variance, 0.02, 0.03, 0.0)
         if msg_id == mavlink.MAVLINK_MSG_ID_MISSION_CURRENT:
             return mav.mission_current_encode(self.mission.current_seq)
         return None

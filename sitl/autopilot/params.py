@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 
 from companion.config.vehicle import Vehicle
-from sitl.autopilot.profiles import Profile
+from sitl.autopilot.profiles import FIRMWARES, Firmware, Profile
 
 INT8, INT16, INT32, REAL32 = 2, 4, 6, 9  # MAV_PARAM_TYPE
 _INT_LIMITS = {INT8: (-128, 127), INT16: (-32768, 32767), INT32: (-2**31, 2**31 - 1)}
@@ -73,10 +73,17 @@ class ParamTable:
         return True
 
 
-def default_params(vehicle: Vehicle, profile: Profile) -> ParamTable:
+def actuator_channels(vehicle: Vehicle) -> tuple[int, ...]:
+    """The SERVOn each actuator is wired to in this SITL: its ``servo_channel``, else its position + 1
+    (the companion does not rely on this: it finds each output by its function)."""
+    return tuple(a.servo_channel or i + 1 for i, a in enumerate(vehicle.actuators))
+
+
+def default_params(vehicle: Vehicle, profile: Profile, firmware: Firmware = FIRMWARES["bundled"]) -> ParamTable:
     t = ParamTable()
     t.add("SYSID_THISMAV", 1, INT16, 1, 255)
-    t.add("SYSID_MYGCS", 255, INT16, 1, 255)
+    t.add(firmware.gcs_sysid_param, 255, INT16, 1, 255)
+    t.add("SCHED_LOOP_RATE", firmware.sched_loop_rate_hz, INT16, 50, 2000)
     t.add("FRAME_CLASS", 2 if profile.name == "rover" else 0, INT8, 0, 10)
     t.add("RC_OVERRIDE_TIME", 3.0, REAL32, -1.0, 120.0)
     t.add("RC_OPTIONS", 0, INT32, 0, 2**31 - 1)
@@ -99,8 +106,9 @@ def default_params(vehicle: Vehicle, profile: Profile) -> ParamTable:
         t.add(f"RC{n}_TRIM", 1500, INT16, 800, 2200)
         t.add(f"RC{n}_DZ", 30 if n in (1, 3) else 0, INT16, 0, 200)
         t.add(f"RC{n}_OPTION", 0, INT16, 0, 500)
+    wired = dict(zip(actuator_channels(vehicle), vehicle.actuators))
     for n in range(1, MAX_SERVO_CHANNELS + 1):
-        fn = vehicle.actuators[n - 1].servo_function if n <= len(vehicle.actuators) else 0
+        fn = wired[n].servo_function if n in wired else 0
         t.add(f"SERVO{n}_FUNCTION", fn, INT16, -1, 200)
         t.add(f"SERVO{n}_MIN", 1100, INT16, 800, 2200)
         t.add(f"SERVO{n}_MAX", 1900, INT16, 800, 2200)

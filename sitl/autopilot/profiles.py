@@ -60,3 +60,28 @@ SUB = Profile("sub", MAV_TYPE_SUBMARINE, SUB_MODES, "MANUAL",
 
 def profile_for_frame(frame: str) -> Profile:
     return SUB if frame == "sub" else ROVER
+
+
+@dataclass(frozen=True)
+class Firmware:
+    """What differs between ArduPilot releases that a companion meets (see ../shared/ardupilot/README.md).
+
+    ``gcs_sysid_param``: SYSID_MYGCS up to 4.6, MAV_GCS_SYSID on master (4.7).
+    ``sched_loop_rate_hz``: the main loop; a SET_MESSAGE_INTERVAL shorter than 1.25 loop
+    periods is DENIED (ArduPilot's cap_message_interval: interval_ms * 800 < loop period us).
+    ``ekf_gps_delay_s``: after the first 3D fix, the EKF keeps a constant position this long
+    before it uses GPS (real Rover: "EKF3 IMU0 is using GPS" ~40 s after boot).
+    """
+    name: str
+    gcs_sysid_param: str
+    sched_loop_rate_hz: int
+    ekf_gps_delay_s: float
+
+
+FIRMWARES = {
+    # this SITL's own behaviour so far: a 400 Hz loop serves the companion's 10-200 Hz rates,
+    # and the EKF uses GPS at the first fix
+    "bundled": Firmware("bundled", "SYSID_MYGCS", 400, 0.0),
+    "4.6": Firmware("4.6", "SYSID_MYGCS", 50, 35.0),
+    "4.7": Firmware("4.7", "MAV_GCS_SYSID", 50, 35.0),
+}

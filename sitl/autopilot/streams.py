@@ -4,7 +4,7 @@ from __future__ import annotations
 # MAVLink message ids of what the SITL can send
 MSG_IDS = {"SYS_STATUS": 1, "SYSTEM_TIME": 2, "GPS_RAW_INT": 24, "ATTITUDE": 30, "ATTITUDE_QUATERNION": 31,
            "LOCAL_POSITION_NED": 32, "GLOBAL_POSITION_INT": 33, "SERVO_OUTPUT_RAW": 36, "MISSION_CURRENT": 42,
-           "RC_CHANNELS": 65, "VFR_HUD": 74, "BATTERY_STATUS": 147, "HOME_POSITION": 242}
+           "RC_CHANNELS": 65, "VFR_HUD": 74, "BATTERY_STATUS": 147, "EKF_STATUS_REPORT": 193, "HOME_POSITION": 242}
 MSG_NAMES = {v: k for k, v in MSG_IDS.items()}
 
 # MAV_DATA_STREAM id -> messages
@@ -14,7 +14,7 @@ GROUPS = {
     6: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),     # POSITION
     10: ("ATTITUDE",),                                    # EXTRA1
     11: ("VFR_HUD",),                                     # EXTRA2
-    12: ("SYSTEM_TIME", "BATTERY_STATUS"),                # EXTRA3
+    12: ("SYSTEM_TIME", "BATTERY_STATUS", "EKF_STATUS_REPORT"),  # EXTRA3
 }
 ROVER_DEFAULT_HZ = {2: 1.0, 3: 1.0, 6: 1.0, 10: 1.0, 11: 1.0, 12: 1.0}
 SUB_DEFAULT_HZ = {2: 2.0, 3: 2.0, 6: 3.0, 10: 10.0, 11: 10.0, 12: 3.0}

@@ -17,7 +17,7 @@ def _params(ap):
                                          ("otter", (1250.0, 1750.0))])
 def test_rc_override_lands_on_the_servo_outputs(vehicle, pwm):
     ap, link, gcs = ready_to_drive(vehicle)
-    backend = RcOverrideBackend(len(pwm), _params(ap), ap.vehicle.frame)
+    backend = RcOverrideBackend(tuple(range(1, len(pwm) + 1)), _params(ap), ap.vehicle.frame)
     for m in backend.messages(MAV, 1, pwm):
         gcs.send(m)
     run(ap, 0.05)
@@ -29,7 +29,7 @@ def test_rc_override_lands_on_the_servo_outputs(vehicle, pwm):
 
 def test_sub_channels():
     ap, link, gcs = ready_to_drive("auv_2dof")
-    backend = RcOverrideBackend(2, _params(ap), "sub")
+    backend = RcOverrideBackend((1, 2), _params(ap), "sub")
     msgs = backend.messages(MAV, 1, (1650.0, 1420.0))
     assert msgs[0].chan5_raw == 1650 and msgs[0].chan2_raw == 1420
     gcs.send(msgs[0])
@@ -41,7 +41,7 @@ def test_release_values_for_high_channels():
     ap, link, gcs = ready_to_drive("mu_asv")
     for n in (1, 2, 3):
         ap.params.set(f"SERVO{n}_FUNCTION", 58 + n)  # RCIN9..11
-    backend = RcPassthroughBackend(3, _params(ap), "boat")
+    backend = RcPassthroughBackend((1, 2, 3), _params(ap), "boat")
     msg = backend.messages(MAV, 1, (1600.0, 1600.0, 1500.0))[0]
     assert (msg.chan9_raw, msg.chan10_raw, msg.chan11_raw) == (1600, 1600, 1500)
     rel = backend.release(MAV, 1)[0]
@@ -52,22 +52,22 @@ def test_release_values_for_high_channels():
 def test_backends_refuse_what_ardupilot_would_not_do():
     ap, link, gcs = ready_to_drive("mu_asv")
     with pytest.raises(OutputConfigError, match="SERVOn_FUNCTION 0"):
-        ServoBackend(3, _params(ap), "boat")
+        ServoBackend((1, 2, 3), _params(ap), "boat")
     with pytest.raises(OutputConfigError, match="51..66"):
-        RcPassthroughBackend(3, _params(ap), "boat")
+        RcPassthroughBackend((1, 2, 3), _params(ap), "boat")
 
 
 def test_servo_and_manual_control_paths_drive_the_sitl():
     ap, link, gcs = ready_to_drive("mu_asv")
     for n in (1, 2, 3):
         ap.params.set(f"SERVO{n}_FUNCTION", 0)
-    backend = ServoBackend(3, _params(ap), "boat")
+    backend = ServoBackend((1, 2, 3), _params(ap), "boat")
     for m in backend.messages(MAV, 1, (1610.0, 1620.0, 1390.0)):
         gcs.send(m)
     run(ap, 0.05)
     assert ap.outputs[:3] == [1610, 1620, 1390]
     ap2, link2, gcs2 = ready_to_drive("otter")
-    mc = ManualControlBackend(2, _params(ap2), "boat")
+    mc = ManualControlBackend((1, 2), _params(ap2), "boat")
     for m in mc.messages(MAV, 1, (1700.0, 1700.0)):
         gcs2.send(m)
     run(ap2, 0.05)
