@@ -139,6 +139,7 @@ class Companion:
         self.prearm_ok: bool | None = None
         self._acks: list = []
         self._last_fix: int | None = None
+        self._att_boot_ms: list[int] | None = None  # collected only while measuring the served rate
 
     # ----- connection -----------------------------------------------------------------------
     def _pump(self) -> list:
@@ -164,6 +165,8 @@ class Companion:
         if t == "ATTITUDE":
             self._att.append(AttitudeObservation(now, m.roll, m.yaw, m.rollspeed, m.yawspeed))
             self._att_count += 1
+            if self._att_boot_ms is not None:
+                self._att_boot_ms.append(m.time_boot_ms)
         elif t == "GPS_RAW_INT":
             self._gps.append(GpsObservation(now, m.lat * 1e-7, m.lon * 1e-7, m.vel / 100.0, m.cog / 100.0,
                                             m.fix_type, max(0.1, m.eph / 100.0) if m.eph != 65535 else 1.0))
@@ -321,19 +324,23 @@ class Companion:
         self.stats = LoopStats(self.period_s / max(1e-9, getattr(self.clock, 'speedup', 1.0)))
 
     def _measure_attitude_rate(self, span_s: float = 1.0) -> float:
-        """ATTITUDE messages per vehicle second over ``span_s``: what is served, not what was accepted."""
-        stamps: list[float] = []
-        t_end = self.clock.now() + span_s
-        wall_end = time.monotonic() + span_s / max(1.0, self.clock.speedup) + 2.0
-        while self.clock.now() < t_end and time.monotonic() < wall_end:
-            self.link.heartbeat_if_due()
-            self._pump()
-            stamps += [a.stamp_s for a in self._att]
+        """ATTITUDE per second of the autopilot's own time (time_boot_ms, so TCP bursts and a
+        sped-up SITL do not count) over ``span_s``: what is served, not what was accepted."""
+        self._att_boot_ms = []
+        wall_end = time.monotonic() + span_s / max(1.0, self.clock.speedup) + 3.0
+        try:
+            while time.monotonic() < wall_end:
+                self.link.heartbeat_if_due()
+                self._pump()
+                b = self._att_boot_ms
+                if len(b) >= 2 and b[-1] - b[0] >= span_s * 1000.0:
+                    break
+                time.sleep(0.002)
+            b = self._att_boot_ms
+            return (len(b) - 1) / ((b[-1] - b[0]) / 1000.0) if len(b) >= 2 and b[-1] > b[0] else 0.0
+        finally:
+            self._att_boot_ms = None
             self._att.clear()
-            time.sleep(0.002)
-        if len(stamps) < 2 or stamps[-1] <= stamps[0]:
-            return 0.0
-        return (len(stamps) - 1) / (stamps[-1] - stamps[0])
 
     def manual_mode(self) -> int:
         return SUB_MANUAL if self.frame == "sub" else ROVER_MANUAL
@@ -367,10 +374,11 @@ class Companion:
         self._request_streams()
         self._wait(lambda: bool(self._att) and (bool(self._gps) or not self.needs_position()), 10.0,
                    "attitude and GPS telemetry")
-        self.attitude_served_hz = self._measure_attitude_rate()
-        log.info("ATTITUDE served at %.1f Hz (loop %g Hz)", self.attitude_served_hz, self.rate_hz)
         if self.frame == "boat":
             self._wait_nav_ready()
+        self.attitude_served_hz = self._measure_attitude_rate()
+        log.log(logging.WARNING if self.attitude_served_hz < 0.8 * self.rate_hz else logging.INFO,
+                "ATTITUDE served at %.1f Hz (loop %g Hz)", self.attitude_served_hz, self.rate_hz)
         if self.arm:
             self._arm()
 
