@@ -13,6 +13,7 @@ import math
 import signal
 import sys
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -137,7 +138,8 @@ class Companion:
         self.attitude_served_hz: float | None = None
         self.ekf_flags: int | None = None
         self.prearm_ok: bool | None = None
-        self._acks: list = []
+        self._acks: deque = deque(maxlen=32)  # COMMAND_ACKs, read while waiting for one (bounded: the
+        # servo backend's DO_SET_SERVO gets one per actuator per tick)
         self._last_fix: int | None = None
         self._att_boot_ms: list[int] | None = None  # collected only while measuring the served rate
 

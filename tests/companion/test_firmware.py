@@ -98,3 +98,23 @@ def test_nav_readiness_reasons():
     r = not_ready_reasons(NavReadiness(0xA7, 3, False))
     assert r == ("EKF not using GPS (EKF_STATUS_REPORT flags 0xa7)", "the autopilot's pre-arm checks fail (see its STATUSTEXT)")
     assert not_ready_reasons(NavReadiness(0x33F, 1, None)) == ("GPS fix 1 (needs 3D, 3)",)
+
+
+def test_every_shipped_vehicle_binds_on_the_bundled_sitl():
+    """The vehicle files' servo_function fields against the SERVOn_FUNCTION the bundled SITL sets up."""
+    from companion.cli import load_vehicle_any
+    from companion.config.vehicle import VEHICLE_DIR, load_vehicle
+    from sitl.autopilot.params import actuator_channels, default_params
+    from sitl.autopilot.profiles import profile_for_frame
+    checked = []
+    for path in sorted(VEHICLE_DIR.glob("*.yaml")):
+        v = load_vehicle_any(path)
+        physical = load_vehicle(path.stem.replace("_identified", ""))  # what the SITL simulates for it
+        params = default_params(physical, profile_for_frame(physical.frame))
+        servos = {n: int(params[f"SERVO{n}_FUNCTION"]) for n in range(1, 17)}
+        r = bind_outputs([ActuatorSpec(a.name, a.servo_function) for a in v.actuators], servos, OutputPath.RC_OVERRIDE)
+        assert r.problems == (), (path.name, r.problems)
+        by_name = dict(zip([a.name for a in physical.actuators], actuator_channels(physical)))
+        assert r.binding.channels == tuple(by_name[a.name] for a in v.actuators), path.name
+        checked.append(path.stem)
+    assert {"motorboat", "mu_asv", "mu_asv_identified", "touristant", "otter", "auv_2dof"} <= set(checked)
