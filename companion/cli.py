@@ -193,7 +193,7 @@ def add_run_arguments(p) -> None:
     p.add_argument("--rate", type=float, help="control rate, 10-200 Hz (default: the controller file's)")
     p.add_argument("--output", default="rc-override", choices=("rc-override", "rc-passthrough", "servo", "manual-control"))
     p.add_argument("--log", help="directory for companion.csv and companion.tlog")
-    p.add_argument("--sysid", type=int, default=255, help="source system id (ArduPilot accepts overrides from SYSID_MYGCS)")
+    p.add_argument("--sysid", type=int, default=255, help="source system id (ArduPilot accepts overrides from MAV_GCS_SYSID / SYSID_MYGCS)")
     p.add_argument("--compid", type=int, default=191)
     p.add_argument("--clock", choices=("wall", "vehicle"), default="wall",
                    help="vehicle: run on the autopilot's time (a SITL at --speedup N)")

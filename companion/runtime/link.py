@@ -13,7 +13,7 @@ from pymavlink import mavutil
 log = logging.getLogger("companion")
 
 MAV_COMP_ID_ONBOARD_COMPUTER = 191
-DEFAULT_SYSID = 255  # ArduPilot's default SYSID_MYGCS: overrides from here are accepted
+DEFAULT_SYSID = 255  # ArduPilot's default MAV_GCS_SYSID (SYSID_MYGCS up to 4.6): overrides from here are accepted
 
 
 def pymavlink_url(url: str) -> tuple[str, int | None]:
