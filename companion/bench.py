@@ -36,7 +36,7 @@ def bench(seconds: float = 10.0, rates=(50.0, 100.0)) -> list[dict]:
         clock = WallClock()
         link = AutopilotLink(f"udpout:127.0.0.1:{port}", clock)
         try:
-            app = Companion(link, clock, vehicle, controller, mission, rate_hz=rate, arm=True)
+            app = Companion(link, clock, vehicle, controller, mission, rate_hz=rate, arm=True, set_override_timeout=True)
             app.connect()
             cpu0, wall0 = _cpu_s(), time.monotonic()
             stats = app.run(max_duration_s=seconds)

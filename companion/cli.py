@@ -7,7 +7,10 @@ import logging
 import sys
 from pathlib import Path
 
+from companion import usage
 from companion.config import ConfigError
+from companion.runlog import RunDirError
+from companion.usage import EXIT_ABORTED, EXIT_REFUSED, EXIT_USAGE, UsageError
 
 
 def load_vehicle_any(path: str):
@@ -22,62 +25,80 @@ def load_vehicle_any(path: str):
     return parse_vehicle(data, p)
 
 
-def _overrun_periods(text: str) -> float:
-    """``--overrun-periods``: argparse checks the range, so a bad value stops before anything opens."""
-    value = float(text)
-    if not 1.0 <= value <= 100.0:
-        raise argparse.ArgumentTypeError(f"{text}: allowed 1 .. 100")
-    return value
+_overrun_periods = usage.overrun_periods
+
+
+def scaled_overrun_periods(given: float | None, base: float, clock: str, speedup: float) -> float:
+    """The overrun watchdog guards a stalled loop.  Against a SITL at N x (``--clock vehicle``)
+    a period is 1/N of the wall time, so unless given, keep the boat's wall-clock budget, as the
+    demo does (3 periods = 60 ms at 50 Hz)."""
+    if given is not None:
+        return given
+    return min(100.0, base * max(1.0, speedup)) if clock == "vehicle" else base
+
+
+def _check_clock(args) -> None:
+    if args.clock != "vehicle" and args.speedup != 1.0:
+        raise UsageError(f"--speedup {args.speedup:g} needs --clock vehicle (the wall clock runs at 1x)")
+
+
+def _new_run_dir(base: str):
+    from companion.runlog import new_run_dir
+    run = new_run_dir(base)
+    print(f"companion: logging to {run}", file=sys.stderr)
+    return run
 
 
 def _cmd_run(args) -> int:
     from companion.config.controller import load_controller
-    from companion.config.mission import load_mission
+    from companion.config.mission import MISSION_DIR, load_mission
     from companion.runtime.app import Companion, StartupError, install_signal_handlers
     from companion.runtime.clock import VehicleClock, WallClock
     from companion.runtime.link import AutopilotLink
     from companion.safety import SafetyParams
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
-    try:
-        vehicle = load_vehicle_any(args.vehicle)
-        controller = load_controller(args.controller)
-        mission = load_mission(args.mission) if args.mission else load_mission(f"default_{controller.profile}")
-        from companion.pipeline import check_pairing
-        check_pairing(vehicle, controller)
-    except ConfigError as exc:
-        print(f"companion: {exc}", file=sys.stderr)
-        return 2
-    clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
-    log_dir = Path(args.log) if args.log else None
-    if log_dir:
-        log_dir.mkdir(parents=True, exist_ok=True)
+    _check_clock(args)
+    # every file and every pair of files first: nothing is opened or created before they fit
+    vehicle = load_vehicle_any(args.vehicle)
+    controller = load_controller(args.controller)
+    from companion.pipeline import check_files
+    check_files(vehicle, controller, None)
+    if not args.mission and not (MISSION_DIR / f"default_{controller.profile}.yaml").exists():
+        raise UsageError(f"controller {controller.name} ({controller.profile}) has no default mission: "
+                         f"give --mission FILE")
+    mission = load_mission(args.mission) if args.mission else load_mission(f"default_{controller.profile}")
+    check_files(vehicle, controller, mission)
+    joystick = None
+    if args.joystick:
+        from companion.config.joystick import load_joystick
+        joystick = load_joystick(args.joystick)
     from companion.config.signing import signing_key_from_file
     key = signing_key_from_file(args.signing_key) if args.signing_key else None
+    clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
+    gcs = None
+    if args.gcs:
+        from companion.runtime.link import GcsLink
+        try:
+            gcs = GcsLink(args.gcs)
+        except OSError as exc:
+            raise UsageError(f"--gcs {args.gcs}: cannot open ({exc.strerror or exc}); choose a free port") from None
+    log_dir = _new_run_dir(args.log) if args.log else None
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, compid=args.compid,
                          tlog=log_dir / "companion.tlog" if log_dir else None, signing_key=key)
     sp = SafetyParams.from_limits(controller.safety, resume=args.resume)
-    joystick = gcs = None
-    try:
-        if args.joystick:
-            from companion.config.joystick import load_joystick
-            joystick = load_joystick(args.joystick)
-    except ConfigError as exc:
-        print(f"companion: {exc}", file=sys.stderr)
-        return 2
-    if args.gcs:
-        from companion.runtime.link import GcsLink
-        gcs = GcsLink(args.gcs)
     try:
         app = Companion(link, clock, vehicle, controller, mission, output=args.output, rate_hz=args.rate,
                         log_dir=log_dir, arm=args.arm, safety_params=sp, status_line=sys.stderr.isatty(),
                         joystick=joystick, gcs=gcs, pilot_channel=args.pilot_channel,
-                        overrun_periods=args.overrun_periods)
+                        overrun_periods=scaled_overrun_periods(args.overrun_periods, controller.safety.overrun_periods,
+                                                               args.clock, args.speedup),
+                        set_override_timeout=args.set_override_timeout)
         install_signal_handlers(app)
         app.connect()
     except StartupError as exc:
         print(f"companion: refusing to start: {exc}", file=sys.stderr)
         link.close()
-        return 3
+        return EXIT_REFUSED
     stats = app.run(args.duration)
     if args.disarm_at_end:
         app.disarm()
@@ -97,45 +118,37 @@ def _cmd_steptest(args) -> int:
     from companion.safety import SafetyParams
     from companion.steptest import StepTestPipeline, schedule, total_duration_s
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
-    try:
-        vehicle = load_vehicle(args.vehicle)
-        gains = tuple(float(g) for g in args.gains.split(","))
-        if not all(0.0 < g <= 1.0 for g in gains):
-            raise ValueError
-    except ConfigError as exc:
-        print(f"companion: {exc}", file=sys.stderr)
-        return 2
-    except ValueError:
-        print(f"companion: --gains {args.gains!r}: comma-separated input gains in 0 .. 1", file=sys.stderr)
-        return 2
+    _check_clock(args)
+    vehicle = load_vehicle(args.vehicle)
+    gains = args.gains
     steps = schedule(vehicle, gains, surge_s=args.surge_s, yaw_s=args.yaw_s)
     # station-keeping: the tests need fresh position as well as attitude; any fault aborts (no resume)
     controller = parse_section(Controller, {"name": "steptest", "profile": "station-keeping"}, "<steptest>")
     mission = parse_mission({"name": "steptest", "steps": [{"duration_s": total_duration_s(steps) + 1, "neutral": "yes"}]},
                             "<steptest>")
     clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
-    log_dir = Path(args.log)
-    log_dir.mkdir(parents=True, exist_ok=True)
+    log_dir = _new_run_dir(args.log)
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
     pipe = StepTestPipeline(steps, tuple([1500.0] * len(vehicle.actuators)))
     app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
                     safety_params=SafetyParams.from_limits(controller.safety, resume="hold"), pipeline=pipe,
-                    overrun_periods=args.overrun_periods,
-                    abort_on_fault=True)
+                    overrun_periods=scaled_overrun_periods(args.overrun_periods, controller.safety.overrun_periods,
+                                                           args.clock, args.speedup),
+                    abort_on_fault=True, set_override_timeout=args.set_override_timeout)
     install_signal_handlers(app)
     try:
         app.connect()
     except StartupError as exc:
         print(f"companion: refusing to start: {exc}", file=sys.stderr)
         link.close()
-        return 3
+        return EXIT_REFUSED
     print(f"companion steptest: {len(steps)} steps, {total_duration_s(steps):.0f} s", file=sys.stderr)
     app.run()
     link.close()
     if not pipe.progress.done:
         print(f"companion steptest: aborted ({app.stop_reason}; {'; '.join(app.safety_state.reasons)})",
               file=sys.stderr)
-        return 4
+        return EXIT_ABORTED
     print(json.dumps({"stop": "step tests complete", "log": str(log_dir / "companion.csv")}))
     return 0
 
@@ -144,12 +157,11 @@ def _cmd_identify(args) -> int:
     from companion.config.vehicle import load_vehicle
     from companion.identify import identified_vehicle, identify_log, table, write_identified
     from companion.steptest import main_and_bow_thrusters
-    try:
-        vehicle = load_vehicle(args.vehicle)
-    except ConfigError as exc:
-        print(f"companion: {exc}", file=sys.stderr)
-        return 2
-    results = identify_log(Path(args.log))
+    from companion.runlog import resolve_csv
+    vehicle = load_vehicle(args.vehicle)
+    csv_path = resolve_csv(args.log)
+    _check_log_csv(csv_path)
+    results = identify_log(csv_path)
     if not results:
         print(f"companion identify: no step tests found in {args.log}", file=sys.stderr)
         return 2
@@ -171,10 +183,35 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_plot(args) -> int:
+    from companion.runlog import resolve_csv
+    csv_path = resolve_csv(args.log)
+    _check_log_csv(csv_path)
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UsageError("plotting needs matplotlib: .venv/bin/pip install -e '.[plot]' "
+                         "(or copy the log to a computer that has it)") from None
     from companion.plot import plot_log
-    for p in plot_log(Path(args.log), Path(args.out) if args.out else None):
+    try:
+        pngs = plot_log(csv_path, Path(args.out) if args.out else None)
+    except OSError as exc:
+        raise UsageError(f"cannot write the PNGs ({exc.strerror or exc}): choose a writable --out") \
+            from None
+    for p in pngs:
         print(p)
     return 0
+
+
+def _check_log_csv(path: Path) -> None:
+    """A companion.csv, not a report.json or a PNG: its header names t_s."""
+    try:
+        with open(path, "rb") as f:
+            head = f.readline(65536)
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot be read ({exc.strerror})") from None
+    if b"t_s" not in head.split(b","):
+        raise UsageError(f"{path} is not a companion log (no t_s column): give a run folder (--log) "
+                         f"or its companion.csv")
 
 
 def _cmd_bench(args) -> int:
@@ -185,73 +222,117 @@ def _cmd_bench(args) -> int:
 
 
 def add_run_arguments(p) -> None:
-    p.add_argument("--connect", required=True, help="/dev/ttyACM0,115200 | serial:/dev/ttyAMA0:921600 | "
-                                                   "udpin:0.0.0.0:14550 | udpout:HOST:PORT | tcp:HOST:PORT")
+    p.add_argument("--connect", required=True, type=usage.connect_url,
+                   help="/dev/ttyACM0,115200 | serial:/dev/ttyAMA0:921600 | udpin:0.0.0.0:14550 | udpout:HOST:PORT | "
+                        "tcp:HOST:PORT")
     p.add_argument("--vehicle", required=True, help="vehicle file (physical, or identified first-order)")
     p.add_argument("--controller", required=True, help="controller file or name in params/controllers")
     p.add_argument("--mission", help="mission file or name in params/missions")
-    p.add_argument("--rate", type=float, help="control rate, 10-200 Hz (default: the controller file's)")
+    p.add_argument("--rate", type=usage.rate_hz, help="control rate, 10-200 Hz (default: the controller file's)")
     p.add_argument("--output", default="rc-override", choices=("rc-override", "rc-passthrough", "servo", "manual-control"))
-    p.add_argument("--log", help="directory for companion.csv and companion.tlog")
-    p.add_argument("--sysid", type=int, default=255, help="source system id (ArduPilot accepts overrides from SYSID_MYGCS)")
-    p.add_argument("--compid", type=int, default=191)
+    p.add_argument("--log", help="folder for the logs: each run writes DIR/<UTC time>/companion.csv and "
+                                 "companion.tlog, and DIR/latest points at the newest")
+    p.add_argument("--sysid", type=usage.sysid, default=255,
+                   help="source system id (ArduPilot accepts overrides from SYSID_MYGCS)")
+    p.add_argument("--compid", type=usage.compid, default=191)
     p.add_argument("--clock", choices=("wall", "vehicle"), default="wall",
                    help="vehicle: run on the autopilot's time (a SITL at --speedup N)")
-    p.add_argument("--speedup", type=float, default=1.0, help="with --clock vehicle: how much faster the SITL runs")
+    p.add_argument("--speedup", type=usage.speedup, default=1.0,
+                   help="with --clock vehicle: how much faster the SITL runs")
     p.add_argument("--arm", action="store_true", help="set MANUAL and arm before starting")
     p.add_argument("--disarm-at-end", action="store_true")
-    p.add_argument("--duration", type=float, help="stop after this many (clock) seconds")
+    p.add_argument("--duration", type=usage.positive_seconds, help="stop after this many (clock) seconds")
     p.add_argument("--resume", choices=("auto", "hold"), default="auto", help="after a fault clears")
-    p.add_argument("--signing-key", help="file holding the MAVLink 2 signing passphrase (key = its SHA-256)")
+    p.add_argument("--signing-key", type=usage.signing_key_file,
+                   help="file holding the MAVLink 2 signing passphrase (key = its SHA-256)")
     p.add_argument("--joystick", help="manual-override file or name in params/joystick")
-    p.add_argument("--gcs", help="ground-station endpoint the companion serves and routes, e.g. udpin:0.0.0.0:14550")
+    p.add_argument("--gcs", type=usage.connect_url,
+                   help="ground-station endpoint the companion serves and routes, e.g. udpin:0.0.0.0:14550")
     p.add_argument("--overrun-periods", type=_overrun_periods,
-                   help="a tick later than this many periods releases and resumes (default: the controller file's)")
-    p.add_argument("--pilot-channel", type=int, help="RC channel whose switch (> 1700 us) means the pilot took over")
-    p.add_argument("--log-level", default="warning")
+                   help="a tick later than this many periods releases and resumes (default: the controller "
+                        "file's, times --speedup with --clock vehicle)")
+    p.add_argument("--pilot-channel", type=usage.rc_channel,
+                   help="RC channel whose switch (> 1700 us) means the pilot took over")
+    add_override_argument(p)
+    p.add_argument("--log-level", default="warning", choices=("debug", "info", "warning", "error"))
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="companion", description="Sliding-mode companion autopilot for small boats")
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("run", help="drive the vehicle")
+def add_override_argument(p) -> None:
+    p.add_argument("--set-override-timeout", action="store_true",
+                   help="if the autopilot's RC_OVERRIDE_TIME is longer than 1 s (ArduPilot ships 3 s), set it to "
+                        "1 s (PARAM_SET, checked against the PARAM_VALUE echo) instead of refusing to start")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="show the Python traceback of an error")
+    parser = usage.OneLineParser(prog="companion", description="Sliding-mode companion autopilot for small boats",
+                                 parents=[common])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{run,steptest,identify,demo,plot,bench}")
+    p = sub.add_parser("run", help="drive the vehicle", parents=[common])
     add_run_arguments(p)
     p.set_defaults(func=_cmd_run)
-    p = sub.add_parser("steptest", help="bounded step tests for identification (seed 002)")
-    p.add_argument("--connect", required=True)
+    p = sub.add_parser("steptest", help="bounded step tests for identification (seed 002)", parents=[common])
+    p.add_argument("--connect", required=True, type=usage.connect_url)
     p.add_argument("--vehicle", required=True, help="the boat's vehicle file (actuator layout)")
-    p.add_argument("--gains", default="0.1641,0.3320,0.5", help="input gains (seed 002: 42, 85, 128 / 256)")
-    p.add_argument("--surge-s", type=float, default=60.0)
-    p.add_argument("--yaw-s", type=float, default=15.0)
-    p.add_argument("--log", required=True)
-    p.add_argument("--rate", type=float, default=50.0)
-    p.add_argument("--sysid", type=int, default=255)
+    p.add_argument("--gains", default=usage.gains("0.1641,0.3320,0.5"), type=usage.gains,
+                   help="input gains (seed 002: 42, 85, 128 / 256)")
+    p.add_argument("--surge-s", type=usage.positive_seconds, default=60.0)
+    p.add_argument("--yaw-s", type=usage.positive_seconds, default=15.0)
+    p.add_argument("--log", required=True, help="folder: each run writes DIR/<UTC time>/, DIR/latest the newest")
+    p.add_argument("--rate", type=usage.rate_hz, default=50.0, help="10-200 Hz")
+    p.add_argument("--sysid", type=usage.sysid, default=255)
     p.add_argument("--clock", choices=("wall", "vehicle"), default="wall")
-    p.add_argument("--speedup", type=float, default=1.0)
+    p.add_argument("--speedup", type=usage.speedup, default=1.0)
     p.add_argument("--arm", action="store_true")
-    p.add_argument("--overrun-periods", type=_overrun_periods, default=None)
-    p.add_argument("--log-level", default="warning")
+    p.add_argument("--overrun-periods", type=_overrun_periods, default=None,
+                   help="default: the controller's 3, times --speedup with --clock vehicle")
+    add_override_argument(p)
+    p.add_argument("--log-level", default="warning", choices=("debug", "info", "warning", "error"))
     p.set_defaults(func=_cmd_steptest)
-    p = sub.add_parser("identify", help="fit seed 002 eqs. (7)-(8) to a step-test log, write a vehicle file")
-    p.add_argument("log", help="the step test's companion.csv (or its directory)")
+    p = sub.add_parser("identify", help="fit seed 002 eqs. (7)-(8) to a step-test log, write a vehicle file",
+                       parents=[common])
+    p.add_argument("log", help="the step test's --log folder (its latest run), a run folder, or its companion.csv")
     p.add_argument("--vehicle", required=True, help="the boat's vehicle file (actuator names)")
     p.add_argument("--out", help="where to write the identified first-order vehicle file")
     p.set_defaults(func=_cmd_identify)
-    p = sub.add_parser("demo", help="the main job: bundled SITL + companion + mission + report")
+    p = sub.add_parser("demo", help="bundled SITL + companion + mission + report (what scripts/demo runs)",
+                       parents=[common])
     p.add_argument("--vehicle", default="mu_asv")
     p.add_argument("--out", default="out/demo", help="where the log, report and PNG go")
-    p.add_argument("--speedup", type=float, default=10.0)
+    p.add_argument("--speedup", type=usage.speedup, default=10.0, help="times real time, 0.1 .. 100")
     p.set_defaults(func=_cmd_demo)
-    p = sub.add_parser("plot", help="response and track PNGs from a companion.csv")
-    p.add_argument("log")
+    p = sub.add_parser("plot", help="response and track PNGs from a companion.csv", parents=[common])
+    p.add_argument("log", help="a --log folder (its latest run), a run folder, or a companion.csv")
     p.add_argument("--out")
     p.set_defaults(func=_cmd_plot)
-    p = sub.add_parser("bench", help="tick cost and period jitter over the real MAVLink path")
+    p = sub.add_parser("bench", help="tick cost and period jitter over the real MAVLink path", parents=[common])
     p.add_argument("--json", action="store_true")
-    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--seconds", type=usage.positive_seconds, default=10.0)
     p.set_defaults(func=_cmd_bench)
-    args = parser.parse_args(argv)
-    return args.func(args)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    debug = getattr(args, "debug", False)
+    hint = "" if debug else " (--debug shows the traceback)"
+    try:
+        return args.func(args)
+    except (UsageError, ConfigError, RunDirError) as exc:
+        if debug:
+            raise
+        print(f"companion {args.command}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("companion: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug or a failure we did not foresee: still one line, unless --debug
+        if debug:
+            raise
+        print(f"companion {args.command}: aborted: {type(exc).__name__}: {exc}{hint}", file=sys.stderr)
+        return EXIT_ABORTED
 
 
 if __name__ == "__main__":

@@ -116,7 +116,7 @@ def run_demo(args) -> int:
     link = AutopilotLink(f"udpout:127.0.0.1:{port}", clock, tlog=out / "companion.tlog")
     try:
         app = Companion(link, clock, vehicle, controller, mission, log_dir=out, arm=True,
-                        overrun_periods=overrun_periods)
+                        overrun_periods=overrun_periods, set_override_timeout=True)
         app.connect()
         stats = app.run()
         app.disarm()

@@ -29,7 +29,8 @@ class StepResult:
 
 
 def identify_log(path: Path) -> list[StepResult]:
-    c = read_log(path if path.suffix == ".csv" else path / "companion.csv")
+    from companion.runlog import resolve_csv
+    c = read_log(resolve_csv(path))
     names = c["step"]
     out = []
     i = 0

@@ -25,6 +25,111 @@ def check_pairing(model_vehicle: Vehicle | IdentifiedVehicle, controller: Contro
                           f"{model_vehicle.name} is a physical model: use position_smc")
 
 
+# what each profile needs of the vehicle and what a mission step must give it
+PROFILE_DOFS = {"surge-heading": ("surge", "yaw"), "surge-roll": ("surge", "roll"),
+                "station-keeping": ("surge", "yaw"), "waypoints": ("surge", "yaw")}
+PROFILE_CONTROLLERS = {"surge-heading": "touristant_surge_heading, identified_surge_heading",
+                       "surge-roll": "auv_surge_roll", "station-keeping": "mu_asv_station, mu_asv_ga1, mu_asv_tuned",
+                       "waypoints": "a controller file with profile: waypoints"}
+
+
+def vehicle_dofs(v: Vehicle | IdentifiedVehicle) -> tuple[str, ...]:
+    if isinstance(v, IdentifiedVehicle):
+        return ("surge",) + (("yaw",) if v.yaw is not None else ())
+    return v.dofs
+
+
+def surge_range_m_s(v: Vehicle | IdentifiedVehicle) -> tuple[float, float]:
+    """The steady surge speeds the vehicle can reach, astern and ahead, in calm water at full
+    authority: identified E per unit gain, or where the vehicle file's surge damping balances
+    the actuators' full thrust."""
+    if isinstance(v, IdentifiedVehicle):
+        return -v.surge.e_negative_per_gain, v.surge.e_positive_per_gain
+    alloc = ForceAllocator(v)
+    b = alloc.b_static[0]
+    ahead = float(sum(max(bi * lo, bi * hi) for bi, lo, hi in zip(b, alloc.lo, alloc.hi)))
+    astern = float(sum(min(bi * lo, bi * hi) for bi, lo, hi in zip(b, alloc.lo, alloc.hi)))
+    model = PhysicalModel.from_vehicle(v)
+
+    def balance(force: float, sign: float) -> float:
+        f = lambda u: model.surge_terms(u, 0.0, 0.0) + force  # noqa: E731
+        lo, hi = 0.0, 50.0 * sign
+        if (f(hi) > 0) == (sign > 0):   # no damping to stop it: no bound from the model
+            return hi
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if (f(mid) > 0) == (sign > 0):
+                lo = mid
+            else:
+                hi = mid
+        return lo
+    return (balance(astern, -1.0) if astern < 0 else 0.0), (balance(ahead, 1.0) if ahead > 0 else 0.0)
+
+
+def _step_kind(s) -> str:
+    if s.neutral == "yes":
+        return "neutral"
+    if s.waypoints:
+        return "waypoints"
+    if s.hold is not None or s.north_m is not None or s.east_m is not None or s.lat_deg is not None:
+        return "station-keeping"
+    if s.roll_rate_deg_s is not None:
+        return "surge-roll"
+    if s.surge_m_s is not None or s.heading_deg is not None:
+        return "surge-heading"
+    return "empty"
+
+
+def check_files(model_vehicle: Vehicle | IdentifiedVehicle, controller: Controller, mission: Mission | None) -> None:
+    """Refuse, before anything is opened, a vehicle, controller and mission that do not belong
+    together: the profile's DOFs on the vehicle, each mission step's kind for the profile, and
+    set-points the vehicle cannot reach.  One ``ConfigError`` naming the pair and the fix.
+    ``mission`` None checks the vehicle and the controller only."""
+    check_pairing(model_vehicle, controller)
+    prof, dofs = controller.profile, vehicle_dofs(model_vehicle)
+    missing = [d for d in PROFILE_DOFS[prof] if d not in dofs]
+    if missing:
+        fits = [p for p, need in PROFILE_DOFS.items() if all(d in dofs for d in need)]
+        raise ConfigError(f"controller {controller.name}", "profile",
+                          f"{prof} needs the {' and '.join(missing)} DOF, which vehicle {model_vehicle.name} does "
+                          f"not have (its DOFs: {', '.join(dofs)}); use a controller with profile "
+                          f"{' or '.join(fits)} (e.g. {PROFILE_CONTROLLERS[fits[0]] if fits else '-'})")
+    if mission is None:
+        return
+    where = f"mission {mission.name}"
+    for i, s in enumerate(mission.steps):
+        kind = _step_kind(s)
+        label = f"steps[{i}]" + (f" ({s.name})" if s.name else "")
+        if kind == "empty":
+            raise ConfigError(where, label, f"sets nothing for a {prof} controller; give "
+                              + {"surge-heading": "surge_m_s and heading_deg", "surge-roll": "surge_m_s and "
+                                 "roll_rate_deg_s", "station-keeping": "hold: here (or north_m/east_m) and "
+                                 "heading_deg", "waypoints": "waypoints and speed_m_s"}[prof] + ", or neutral: yes")
+        ok = kind == "neutral" or kind == prof or (prof == "station-keeping" and kind == "surge-heading")
+        if prof == "waypoints" and kind == "surge-heading":
+            ok = True
+        if prof == "surge-roll" and kind == "surge-heading" and s.heading_deg is None:
+            ok = True   # surge alone, roll rate held at zero
+        if not ok:
+            raise ConfigError(where, label, f"is a {kind} step but controller {controller.name} is {prof}: it would "
+                              f"not do what the step asks; use a {kind} controller "
+                              f"({PROFILE_CONTROLLERS[kind]}) or a mission written for {prof}")
+    lo, hi = surge_range_m_s(model_vehicle)
+    for i, s in enumerate(mission.steps):
+        for key in ("surge_m_s", "speed_m_s"):
+            value = getattr(s, key)
+            if value is not None and not lo - 1e-9 <= value <= hi + 1e-9:
+                raise ConfigError(where, f"steps[{i}].{key}",
+                                  f"{value:g} m/s is beyond what vehicle {model_vehicle.name} can reach; allowed "
+                                  f"{_floor2(lo):g} .. {_floor2(hi):g} m/s (steady speed at full thrust, "
+                                  f"{'its identified E' if isinstance(model_vehicle, IdentifiedVehicle) else 'from its vehicle file'})")
+
+
+def _floor2(x: float) -> float:
+    import math
+    return math.copysign(math.floor(abs(x) * 100.0) / 100.0, x)
+
+
 class Pipeline:
     """The companion's estimation-free chain: guidance -> control -> allocation."""
 

@@ -46,8 +46,20 @@ def resolve_param_file(name_or_path: str | Path, directory: Path) -> Path:
     """A file given by name (``mu_asv``) means ``<directory>/mu_asv.yaml``; a path is itself."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.exists() and p.parent == Path(".") and (directory / p.name).exists():
+            return directory / p.name   # "mu_asv.yaml" given by name with its suffix
+        if not p.exists():
+            raise ConfigError(p, "<file>", f"no such file; {_choices(directory)}")
         return p
-    return directory / f"{name_or_path}.yaml"
+    named = directory / f"{name_or_path}.yaml"
+    if not named.exists():
+        raise ConfigError(name_or_path, "<file>", f"no such file or name; {_choices(directory)}")
+    return named
+
+
+def _choices(directory: Path) -> str:
+    names = sorted(q.stem for q in directory.glob("*.yaml"))
+    return f"choose a name from {directory.parent.name}/{directory.name}/ ({', '.join(names)}) or give a file's path"
 
 
 def load_yaml_file(path: str | Path) -> dict:
@@ -56,6 +68,8 @@ def load_yaml_file(path: str | Path) -> dict:
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
         raise ConfigError(path, "<file>", f"cannot be read: {exc.strerror}") from exc
+    except UnicodeDecodeError:
+        raise ConfigError(path, "<file>", "is not a text (YAML) file; give a .yaml parameter file") from None
     except yaml.YAMLError as exc:
         raise ConfigError(path, "<file>", f"is not valid YAML: {exc}") from exc
     if not isinstance(data, dict):

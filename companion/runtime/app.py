@@ -37,6 +37,8 @@ MSG_IDS = {"ATTITUDE": 30, "GPS_RAW_INT": 24, "GLOBAL_POSITION_INT": 33, "SYS_ST
            "SERVO_OUTPUT_RAW": 36, "SYSTEM_TIME": 2, "HOME_POSITION": 242}
 
 
+MAX_OVERRIDE_TIME_S = 1.0  # the last override may hold this long after the companion dies or its link is cut
+OVERRIDE_FIX = f"param set RC_OVERRIDE_TIME {MAX_OVERRIDE_TIME_S:g}"
 HEARTBEAT_STATE_MAX_AGE_S = 5.0  # the arming state and mode come only with HEARTBEAT
 TRANSFER_S = 2.0  # after MANUAL -> AUTO, outputs move at most the configured slew per tick for this long
 
@@ -75,7 +77,8 @@ class Companion:
                  output: str = "rc-override", rate_hz: float | None = None, log_dir: Path | None = None,
                  arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False,
                  joystick=None, gcs=None, pilot_channel: int | None = None, pipeline=None,
-                 overrun_periods: float | None = None, abort_on_fault: bool = False):
+                 overrun_periods: float | None = None, abort_on_fault: bool = False,
+                 set_override_timeout: bool = False):
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
@@ -87,6 +90,7 @@ class Companion:
         self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
         self.overrun_periods = overrun_periods or controller.safety.overrun_periods
         self.abort_on_fault = abort_on_fault  # step tests: a fault ends the run instead of waiting to resume
+        self.set_override_timeout = set_override_timeout  # PARAM_SET RC_OVERRIDE_TIME 1 if longer, checked
         self.frame = vehicle.frame
         self.nav = NavEstimate()
         self.params: dict[str, float] = {}
@@ -246,13 +250,21 @@ class Companion:
     def connect(self) -> None:
         if self.link.conn is None and not self.link.open():
             raise StartupError(f"cannot open {self.link.url}")
-        self._wait(lambda: self.link.last_heartbeat is not None, 15.0, "an autopilot heartbeat")
+        try:
+            self._wait(lambda: self.link.last_heartbeat is not None or self._bad_signatures() > 20, 15.0,
+                       "an autopilot heartbeat")
+        except StartupError as exc:
+            raise StartupError(self._signing_problem() or str(exc)) from None
+        if self._signing_problem():
+            raise StartupError(self._signing_problem())
         n = len(self.vehicle.actuators)
         names = ["SYSID_MYGCS", "RC_OVERRIDE_TIME", "RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE"]
         names += [f"SERVO{i}_{k}" for i in range(1, n + 1) for k in ("FUNCTION", "MIN", "MAX", "TRIM", "REVERSED")]
         names += [f"RC{c}_{k}" for c in range(1, 9) for k in ("MIN", "MAX", "TRIM", "DZ")]
         names += [f"RC{c}_OPTION" for c in range(1, 17)]
         self._read_params(names)
+        if self.set_override_timeout and self._uses_overrides():
+            self._shorten_override_timeout()
         # ArduPilot's own override-disable switch (RCx_OPTION 46) is a pilot takeover switch too
         self.pilot_channels += [c for c in range(1, 17) if int(self.params.get(f"RC{c}_OPTION", 0)) == 46]
         self._open_sticks()
@@ -284,10 +296,56 @@ class Companion:
             self.mavlink_sticks = MavlinkManualControl(self.clock, cfg.trusted_sysids)
             self.sticks = self.mavlink_sticks
 
+    def _signing_problem(self) -> str:
+        """MAVLink 2 signing that does not match: a wrong key (the autopilot's frames fail the
+        check, none gets through) or no key against an autopilot that signs (it drops ours)."""
+        conn = self.link.conn
+        if conn is None:
+            return ""
+        if self.link.signing_key and conn.mav.signing.badsig_count > 0 and self.link.last_heartbeat is None:
+            return (f"the autopilot's frames fail the MAVLink 2 signing check ({conn.mav.signing.badsig_count} "
+                    f"with a bad signature): the --signing-key file does not hold the autopilot's signing "
+                    f"passphrase; give the file it was set up with")
+        hb = self.link.last_heartbeat
+        if not self.link.signing_key and hb is not None and hb.get_header().incompat_flags & 1:
+            return ("the autopilot uses MAVLink 2 signing and drops unsigned commands: run with --signing-key FILE "
+                    "(the file holding its signing passphrase)")
+        return ""
+
+    def _bad_signatures(self) -> int:
+        return self.link.conn.mav.signing.badsig_count if self.link.conn is not None and self.link.signing_key else 0
+
+    def _uses_overrides(self) -> bool:
+        return self.output_name in ("rc-override", "rc-passthrough", "manual-control")
+
+    def _shorten_override_timeout(self) -> None:
+        """--set-override-timeout: PARAM_SET RC_OVERRIDE_TIME to the safe value when it is longer
+        (or never lapses), and believe it only from the autopilot's PARAM_VALUE echo."""
+        ot = self.params.get("RC_OVERRIDE_TIME", 3.0)
+        if 0 < ot <= MAX_OVERRIDE_TIME_S:
+            return
+        mav, tgt = self.link.mav, self.link.target_system
+        self.params.pop("RC_OVERRIDE_TIME", None)
+        for _ in range(5):
+            self.link.send(mav.param_set_encode(tgt, 1, b"RC_OVERRIDE_TIME", MAX_OVERRIDE_TIME_S,
+                                                mavutil.mavlink.MAV_PARAM_TYPE_REAL32))
+            try:
+                self._wait(lambda: "RC_OVERRIDE_TIME" in self.params, 1.0, "the RC_OVERRIDE_TIME echo")
+            except StartupError:
+                continue
+            if abs(self.params["RC_OVERRIDE_TIME"] - MAX_OVERRIDE_TIME_S) < 1e-3:
+                log.warning("set RC_OVERRIDE_TIME %g s (was %g s)", MAX_OVERRIDE_TIME_S, ot)
+                return
+            break
+        got = self.params.get("RC_OVERRIDE_TIME")
+        raise StartupError(f"the autopilot did not take RC_OVERRIDE_TIME {MAX_OVERRIDE_TIME_S:g} (it answered "
+                           f"{'nothing' if got is None else f'{got:g}'}); set it on the autopilot: {OVERRIDE_FIX}")
+
     def preflight_problems(self) -> list[str]:
-        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1)."""
+        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1), or keep
+        driving on our last command for long after we are gone."""
         problems = []
-        if self.output_name in ("rc-override", "rc-passthrough", "manual-control"):
+        if self._uses_overrides():
             mygcs = int(self.params.get("SYSID_MYGCS", -1))
             if mygcs != self.link.sysid:
                 problems.append(f"autopilot SYSID_MYGCS is {mygcs} but the companion sends as sysid {self.link.sysid}: "
@@ -298,6 +356,11 @@ class Companion:
                 problems.append("autopilot RC_OVERRIDE_TIME is 0: overrides are disabled")
             elif 0 < ot < 3 * self.period_s:
                 problems.append(f"RC_OVERRIDE_TIME {ot:g} s is shorter than three control periods")
+            elif ot < 0 or ot > MAX_OVERRIDE_TIME_S:
+                lasts = "forever" if ot < 0 else f"for {ot:g} s"
+                problems.append(f"autopilot RC_OVERRIDE_TIME is {ot:g} s: if the companion dies or its link is cut "
+                                f"the boat keeps its last command {lasts}; fix: {OVERRIDE_FIX} (or start with "
+                                f"--set-override-timeout)")
             if int(self.params.get("RC_OPTIONS", 0)) & 2:
                 problems.append("autopilot RC_OPTIONS bit 1 is set: it ignores MAVLink overrides")
         return problems

@@ -36,11 +36,17 @@ def pymavlink_url(url: str) -> tuple[str, int | None]:
 class TlogWriter:
     """Each record: 8-byte big-endian microseconds since the epoch, then the raw frame."""
 
+    FLUSH_S = 0.5  # a SIGKILL loses at most this much
+
     def __init__(self, path: Path):
         self.f = open(path, "wb")
+        self._flushed = time.monotonic()
 
     def write(self, frame: bytes) -> None:
         self.f.write(struct.pack(">Q", int(time.time() * 1e6)) + frame)
+        if time.monotonic() - self._flushed >= self.FLUSH_S:
+            self.f.flush()
+            self._flushed = time.monotonic()
 
     def close(self) -> None:
         self.f.close()

@@ -86,7 +86,7 @@ def run_mission(tmp_path: Path, *, plant: str, model: str, controller: str, step
         proc = subprocess.run([sys.executable, "-m", "companion.cli", "run", "--connect", url, "--vehicle", model,
                                "--controller", controller, "--mission", str(mission), "--clock", "vehicle",
                                "--speedup", str(speedup), "--arm", "--log", str(tmp_path / "log"),
-                               "--output", output,
+                               "--output", output, "--set-override-timeout",
                                # at 10x, 3 periods are 6 ms of wall time: this shared machine's scheduler and disk
                                # hiccups would trip the overrun failsafe; these tests measure control
                                "--overrun-periods", "100", *extra],
@@ -94,6 +94,6 @@ def run_mission(tmp_path: Path, *, plant: str, model: str, controller: str, step
         time.sleep(0.2)
         obs.stop_flag = True
         obs.join(5)
-    log = read_log(tmp_path / "log" / "companion.csv") if (tmp_path / "log" / "companion.csv").exists() else {}
+    log = read_log(tmp_path / "log" / "latest" / "companion.csv") if (tmp_path / "log" / "latest" / "companion.csv").exists() else {}
     att = np.array(obs.attitude) if obs.attitude else np.zeros((0, 2))
     return Run(obs.arrays() if obs.rows else {}, log, proc.returncode, proc.stdout, proc.stderr, att)

@@ -31,7 +31,7 @@ def _companion(url, tmp_path, *extra, vehicle="otter.yaml", controller="tourista
     return subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect", url,
                              "--vehicle", str(VEHICLE_DIR / vehicle), "--controller", controller,
                              "--mission", str(mission), "--arm", "--log", str(tmp_path / "log"),
-                             "--log-level", "info", *clock, *extra],
+                             "--log-level", "info", "--set-override-timeout", *clock, *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -42,7 +42,7 @@ def _mission(tmp_path, steps):
 
 
 def _log(tmp_path):
-    return read_log(tmp_path / "log" / "companion.csv")
+    return read_log(tmp_path / "log" / "latest" / "companion.csv")
 
 
 def _wait_for(pred, timeout_s=30.0, what="condition"):
@@ -113,7 +113,7 @@ def test_joystick_fifo_takeover_and_bumpless_return(tmp_path):
             os.close(w)
             w = None
             t_unplug = time.time()
-            _wait_for(lambda: "stop: joystick lost" in open(tmp_path / "log" / "companion.csv").read() or
+            _wait_for(lambda: "stop: joystick lost" in open(tmp_path / "log" / "latest" / "companion.csv").read() or
                       _log(tmp_path)["safety"][-1] in ("neutral", "released"), 5, "neutral after unplug")
             c = _log(tmp_path)
             after = c["wall_s"] > t_unplug
@@ -214,7 +214,7 @@ def test_link_drop_releases_and_resumes(tmp_path):
             reader.join(2)
             watcher.close()
             proxy.stop()
-    c = read_log(tmp_path / "log" / "companion.csv")
+    c = read_log(tmp_path / "log" / "latest" / "companion.csv")
     released = c["wall_s"][(c["wall_s"] > t_drop) & (c["safety"] == "released")][0]
     neutral_out = [t for t, p in outputs if t > t_drop and p == 1500]
     resumed = c["wall_s"][(c["wall_s"] > t_back) & (c["safety"] == "active")][0]
@@ -250,7 +250,7 @@ def test_station_keeping_under_loss_and_delay(tmp_path):
             proxy.stop()
     assert proc.returncode == 0, err
     truth = obs.arrays()
-    c = read_log(tmp_path / "log" / "companion.csv")
+    c = read_log(tmp_path / "log" / "latest" / "companion.csv")
     t0 = c["t_s"][0]
     sel = (truth["t"] > t0 + 30) & (truth["t"] < c["t_s"][-1])
     n0, e0 = truth["north"][np.searchsorted(truth["t"], t0)], truth["east"][np.searchsorted(truth["t"], t0)]

@@ -44,7 +44,8 @@ def test_steptest_identify_round_trip_on_the_sitl(tmp_path):
     with SitlProcess(vehicle="mu_asv", speedup=5.0, endpoints=("tcpin:127.0.0.1:0",)) as sitl:
         r = subprocess.run([sys.executable, "-m", "companion.cli", "steptest", "--connect",
                             f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--log", str(tmp_path / "log"),
-                            "--clock", "vehicle", "--speedup", "5", "--arm", "--overrun-periods", "100"],
+                            "--clock", "vehicle", "--speedup", "5", "--arm", "--overrun-periods", "100",
+                            "--set-override-timeout"],
                            capture_output=True, text=True, timeout=400)
     assert r.returncode == 0, r.stderr
     out = tmp_path / "ident.yaml"

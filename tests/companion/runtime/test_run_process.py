@@ -18,7 +18,7 @@ COMPANION = [sys.executable, "-m", "companion.cli", "run"]
 def _args(port, tmp_path, *extra):
     return [*COMPANION, "--connect", f"tcp:127.0.0.1:{port}", "--vehicle", str(VEHICLE_DIR / "otter.yaml"),
             "--controller", "touristant_surge_heading", "--clock", "vehicle", "--speedup", "5",
-            "--log", str(tmp_path / "log"), *extra]
+            "--log", str(tmp_path / "log"), "--set-override-timeout", *extra]
 
 
 def test_refuses_to_start_when_overrides_would_be_dropped(tmp_path):
@@ -71,13 +71,13 @@ def test_sigterm_releases_the_overrides_and_logs_are_readable(tmp_path):
     assert proc.returncode == 0 and '"stop": "signal SIGTERM"' in out
     assert any("companion: stop: signal SIGTERM" in t for t in texts), texts
     assert outputs and outputs[-1] == (1500, 1500)   # released: the receiver's neutral sticks
-    tlog = tmp_path / "log" / "companion.tlog"
+    tlog = tmp_path / "log" / "latest" / "companion.tlog"
     dump = subprocess.run([sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"), "--types",
                            "HEARTBEAT,RC_CHANNELS_OVERRIDE", str(tlog)], capture_output=True, text=True, timeout=60)
     assert dump.returncode == 0
     assert "RC_CHANNELS_OVERRIDE" in dump.stdout and "type : 18" in dump.stdout and "type : 11" in dump.stdout
     from companion.plot import plot_log
-    pngs = plot_log(tmp_path / "log" / "companion.csv", tmp_path / "plots")
+    pngs = plot_log(tmp_path / "log" / "latest" / "companion.csv", tmp_path / "plots")
     assert all(p.stat().st_size > 10_000 for p in pngs)
 
 

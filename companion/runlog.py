@@ -1,0 +1,102 @@
+"""One folder per run: ``--log out/run`` -> ``out/run/2026-12-15T01-02-03/`` (UTC) with
+``out/run/latest`` pointing at the newest, so a restart never overwrites the log of the run
+that crashed.  ``resolve_run_dir`` finds a run's files again from any of: the run folder, the
+base folder (its ``latest``, else its newest run), or the ``companion.csv`` itself."""
+from __future__ import annotations
+
+import os
+import re
+import time
+from pathlib import Path
+
+CSV_NAME, TLOG_NAME, LATEST = "companion.csv", "companion.tlog", "latest"
+_RUN_NAME = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}-\d{2}-\d{2}(-\d+)?$")
+
+
+class RunDirError(Exception):
+    """The log folder cannot be made or a run's log cannot be found; the message says which and why."""
+
+
+def new_run_dir(base: str | Path, now: float | None = None) -> Path:
+    """Create ``base/<UTC timestamp>/`` (``-2``, ``-3``... if that second is taken) and point
+    ``base/latest`` at it.  Raises ``RunDirError`` with the reason when it cannot."""
+    base = Path(base)
+    stamp = time.strftime("%Y-%m-%dT%H-%M-%S", time.gmtime(time.time() if now is None else now))
+    try:
+        if base.exists() and not base.is_dir():
+            raise RunDirError(f"--log {base}: is a file, not a folder; give a folder (each run writes a "
+                              f"timestamped folder inside it)")
+        base.mkdir(parents=True, exist_ok=True)
+        for n in range(1, 1000):
+            run = base / (stamp if n == 1 else f"{stamp}-{n}")
+            try:
+                run.mkdir()
+                break
+            except FileExistsError:
+                continue
+        else:
+            raise RunDirError(f"--log {base}: too many runs in {stamp}")
+        _point_latest(base, run.name)
+    except RunDirError:
+        raise
+    except OSError as exc:
+        raise RunDirError(f"--log {base}: cannot create the log folder ({exc.strerror or exc}): choose a "
+                          f"folder you can write to, e.g. --log out/run") from None
+    return run
+
+
+def _point_latest(base: Path, name: str) -> None:
+    link = base / LATEST
+    tmp = base / f".{LATEST}.{os.getpid()}"
+    try:
+        if tmp.is_symlink() or tmp.exists():
+            tmp.unlink()
+        tmp.symlink_to(name, target_is_directory=True)
+        os.replace(tmp, link)   # atomic: a reader sees the old or the new run, never none
+    except OSError:             # a file system without symlinks: a text file naming the run
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        if not link.is_dir():
+            (base / f"{LATEST}.txt").write_text(name + "\n")
+
+
+def run_dirs(base: Path) -> list[Path]:
+    """The timestamped run folders in ``base``, oldest first."""
+    if not base.is_dir():
+        return []
+    return sorted((p for p in base.iterdir() if p.is_dir() and not p.is_symlink() and _RUN_NAME.match(p.name)),
+                  key=lambda p: p.name)
+
+
+def resolve_run_dir(path: str | Path, needs: str = CSV_NAME) -> Path:
+    """The folder holding a run's ``needs`` file, from the run folder itself, a ``--log`` base
+    folder (``latest``, else its newest run) or the file itself (its folder)."""
+    p = Path(path)
+    if p.is_file():
+        return p.parent
+    if not p.exists():
+        raise RunDirError(f"{p}: no such file or folder; give a run folder (the --log folder, or one of its "
+                          f"timestamped runs) or its {needs}")
+    if (p / needs).is_file():
+        return p
+    latest = p / LATEST
+    if latest.is_dir() and (latest / needs).is_file():
+        return latest
+    txt = p / f"{LATEST}.txt"
+    if txt.is_file() and (p / txt.read_text().strip() / needs).is_file():
+        return p / txt.read_text().strip()
+    for run in reversed(run_dirs(p)):
+        if (run / needs).is_file():
+            return run
+    raise RunDirError(f"{p}: no {needs} in it nor in a timestamped run folder inside it; give the folder a "
+                      f"run wrote (its --log)")
+
+
+def resolve_csv(path: str | Path) -> Path:
+    """A run's companion.csv from the CSV itself or any folder ``resolve_run_dir`` accepts."""
+    p = Path(path)
+    if p.is_file():
+        return p
+    return resolve_run_dir(p) / CSV_NAME
