@@ -1,0 +1,205 @@
+"""Every mistake gets one line naming the problem and the fix, the right exit status and no
+traceback: a table of argv -> exit status and message fragments, each run as the real CLI.
+
+2 = usage (a wrong option, file, name or pair of files: nothing opened), 3 = refused before
+arming (the autopilot's set-up or link), 4 = aborted.  The ones against the SITL (the autopilot
+as shipped: RC_OVERRIDE_TIME 3 s; or signing) are marked integration."""
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+from companion.cli import scaled_overrun_periods
+from tests.sitl.sitl_process import SitlProcess
+
+CLI = [sys.executable, "-m", "companion.cli"]
+UNUSED = "tcp:127.0.0.1:1"  # never reached: each case fails before it connects
+
+
+def _files(tmp: Path) -> dict[str, str]:
+    (tmp / "report.json").write_text('{"rows": [], "wall_s": 1.0}\n')
+    (tmp / "picture.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8)
+    (tmp / "empty_key").write_text("\n")
+    (tmp / "a_file").write_text("not a folder\n")
+    (tmp / "empty_dir").mkdir()
+    (tmp / "astern.yaml").write_text("name: astern\nsteps:\n  - {duration_s: 10, surge_m_s: -2.0, heading_deg: 0}\n")
+    (tmp / "too_fast.yaml").write_text("name: fast\nsteps:\n  - {duration_s: 10, surge_m_s: 9.0, heading_deg: 0}\n")
+    (tmp / "nothing.yaml").write_text("name: nothing\nsteps:\n  - {duration_s: 10}\n")
+    return {k: str(tmp / v) for k, v in {"report": "report.json", "png": "picture.png", "empty_key": "empty_key",
+                                          "file": "a_file", "empty_dir": "empty_dir", "astern": "astern.yaml",
+                                          "too_fast": "too_fast.yaml", "nothing": "nothing.yaml"}.items()}
+
+
+def _run(*rest: str) -> list[str]:
+    return ["run", "--connect", UNUSED, *rest]
+
+
+MU = ("--vehicle", "mu_asv", "--controller", "mu_asv_station")
+
+# (id, argv with {placeholders}, exit status, fragments that must all be in stderr)
+USAGE_CASES = [
+    ("scheme tcpp", ["run", "--connect", "tcpp:127.0.0.1:5760", *MU], 2,
+     ["unknown scheme 'tcpp:'", "tcp:HOST:PORT", "udpin:0.0.0.0:14550"]),
+    ("scheme http", ["run", "--connect", "http://127.0.0.1:5760", *MU], 2, ["unknown scheme 'http:'", "serial:"]),
+    ("tcp without port", ["run", "--connect", "tcp:127.0.0.1", *MU], 2, ["expected tcp:HOST:PORT"]),
+    ("port out of range", ["run", "--connect", "udpout:127.0.0.1:70000", *MU], 2, ["port in 0 .. 65535"]),
+    ("serial baud", ["run", "--connect", "/dev/ttyACM0,fast", *MU], 2, ["baud rate", "/dev/ttyACM0,115200"]),
+    ("no url", ["run", "--connect", "localhost", *MU], 2, ["is not a link URL", "allowed forms"]),
+    ("signing key missing", _run(*MU, "--signing-key", "/nonexistent/key"), 2, ["--signing-key", "no such file"]),
+    ("signing key empty", _run(*MU, "--signing-key", "{empty_key}"), 2, ["is empty", "passphrase"]),
+    ("plot missing dir", ["plot", "out/nothing-here"], 2, ["out/nothing-here: no such file or folder", "run folder"]),
+    ("plot report.json", ["plot", "{report}"], 2, ["is not a companion log (no t_s column)", "companion.csv"]),
+    ("plot empty dir", ["plot", "{empty_dir}"], 2, ["no companion.csv in it"]),
+    ("identify missing dir", ["identify", "out/nothing-here", "--vehicle", "mu_asv"], 2, ["no such file or folder"]),
+    ("identify report.json", ["identify", "{report}", "--vehicle", "mu_asv"], 2, ["is not a companion log"]),
+    ("png as vehicle", _run("--vehicle", "{png}", "--controller", "mu_asv_station"), 2,
+     ["is not a text (YAML) file", ".yaml"]),
+    ("png as controller", _run("--vehicle", "mu_asv", "--controller", "{png}"), 2, ["is not a text (YAML) file"]),
+    ("log under a file", _run(*MU, "--log", "{file}/run"), 2, ["cannot create the log folder", "choose a folder"]),
+    ("log is a file", _run(*MU, "--log", "{file}"), 2, ["is a file, not a folder"]),
+    ("demo speedup 0", ["demo", "--speedup", "0"], 2, ["--speedup", "allowed 0.1 .. 100"]),
+    ("demo speedup -1", ["demo", "--speedup=-1"], 2, ["allowed 0.1 .. 100"]),
+    ("demo vehicle", ["demo", "--vehicle", "otter"], 2, ["no built-in mission for otter", "mu_asv, touristant"]),
+    ("vehicle name", _run("--vehicle", "mu_asvv", "--controller", "mu_asv_station"), 2,
+     ["mu_asvv", "params/vehicles/", "mu_asv, mu_asv_identified, otter"]),
+    ("controller name", _run("--vehicle", "mu_asv", "--controller", "station"), 2,
+     ["params/controllers/", "mu_asv_station"]),
+    ("mission name", _run(*MU, "--mission", "hold"), 2, ["params/missions/", "default_station-keeping"]),
+    ("joystick name", _run(*MU, "--joystick", "xbox"), 2, ["params/joystick/", "gamepad, qgc"]),
+    ("rate 0", _run(*MU, "--rate", "0"), 2, ["--rate", "allowed 10 .. 200 Hz"]),
+    ("rate -5", _run(*MU, "--rate", "-5"), 2, ["--rate", "allowed 10 .. 200 Hz"]),
+    ("rate 500", _run(*MU, "--rate", "500"), 2, ["--rate", "allowed 10 .. 200 Hz"]),
+    ("rate text", _run(*MU, "--rate", "fast"), 2, ["not a number", "10 .. 200 Hz"]),
+    ("steptest rate 500", ["steptest", "--connect", UNUSED, "--vehicle", "mu_asv", "--log", "{empty_dir}",
+                           "--rate", "500"], 2, ["allowed 10 .. 200 Hz"]),
+    ("steptest gains", ["steptest", "--connect", UNUSED, "--vehicle", "mu_asv", "--log", "{empty_dir}",
+                        "--gains", "0,2"], 2, ["input gains in 0 .. 1"]),
+    ("sysid 0", _run(*MU, "--sysid", "0"), 2, ["1 .. 255"]),
+    ("overrun 0.5", _run(*MU, "--overrun-periods", "0.5"), 2, ["allowed 1 .. 100"]),
+    ("duration 0", _run(*MU, "--duration", "0"), 2, ["> 0"]),
+    ("pilot channel 19", _run(*MU, "--pilot-channel", "19"), 2, ["1 .. 18"]),
+    ("speedup without vehicle clock", _run(*MU, "--speedup", "5"), 2, ["--speedup 5 needs --clock vehicle"]),
+    ("no command", [], 2, ["required"]),
+    # pairs of files that do not belong together
+    ("boat with the AUV controller", _run("--vehicle", "mu_asv", "--controller", "auv_surge_roll"), 2,
+     ["surge-roll needs the roll DOF", "mu_asv", "surge-heading"]),
+    ("AUV with the station controller", _run("--vehicle", "auv_2dof", "--controller", "mu_asv_station"), 2,
+     ["station-keeping needs the yaw DOF", "auv_2dof", "surge-roll", "auv_surge_roll"]),
+    ("identified boat, AUV controller", _run("--vehicle", "mu_asv_identified", "--controller", "auv_surge_roll"), 2,
+     ["needs the roll DOF"]),
+    ("surge-heading with the station mission", _run("--vehicle", "touristant", "--controller",
+                                                    "touristant_surge_heading", "--mission", "default_station-keeping"),
+     2, ["is a station-keeping step", "touristant_surge_heading is surge-heading", "station-keeping controller"]),
+    ("step astern beyond the vehicle", _run(*MU, "--mission", "{astern}"), 2,
+     ["steps[0].surge_m_s", "-2 m/s is beyond what vehicle mu_asv can reach", "allowed -1.35 .. 1.53 m/s"]),
+    ("identified: step beyond E", _run("--vehicle", "mu_asv_identified", "--controller", "identified_surge_heading",
+                                       "--mission", "{too_fast}"), 2, ["allowed -1.5 .. 1.92 m/s"]),
+    ("step that sets nothing", _run(*MU, "--mission", "{nothing}"), 2, ["sets nothing", "neutral: yes"]),
+    ("seed002 law on a physical vehicle", _run("--vehicle", "mu_asv", "--controller", "mu_asv_ga1"), 2,
+     ["seed002 runs on an identified first-order vehicle"]),
+]
+
+
+def _fill(argv, files):
+    return [a.format(**files) for a in argv]
+
+
+def _one_clean_line(stderr: str) -> None:
+    assert "Traceback" not in stderr, stderr
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, stderr
+
+
+@pytest.mark.parametrize("argv,status,fragments", [c[1:] for c in USAGE_CASES], ids=[c[0] for c in USAGE_CASES])
+def test_usage_errors_one_line_exit_2(tmp_path, argv, status, fragments):
+    files = _files(tmp_path)
+    r = subprocess.run([*CLI, *_fill(argv, files)], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert r.returncode == status, r.stderr
+    for f in fragments:
+        assert f in r.stderr, (f, r.stderr)
+    _one_clean_line(r.stderr)
+    assert not (tmp_path / "empty_dir").exists() or not any((tmp_path / "empty_dir").iterdir())  # nothing written
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    r = subprocess.run([*CLI, "plot", "out/nothing-here", "--debug"], capture_output=True, text=True, timeout=60,
+                       cwd=tmp_path)
+    assert r.returncode != 0 and "Traceback" in r.stderr and "RunDirError" in r.stderr
+
+
+def _free_port() -> int:
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def test_nothing_listening_is_refused_exit_3(tmp_path):
+    r = subprocess.run([*CLI, "run", "--connect", f"tcp:127.0.0.1:{_free_port()}", *MU], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 3 and "refusing to start: cannot open tcp:127.0.0.1:" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_overrun_budget_scales_with_the_speedup():
+    assert scaled_overrun_periods(None, 3.0, "vehicle", 5.0) == 15.0   # 60 ms of wall time at 50 Hz, as the demo
+    assert scaled_overrun_periods(None, 3.0, "vehicle", 50.0) == 100.0
+    assert scaled_overrun_periods(None, 3.0, "wall", 1.0) == 3.0
+    assert scaled_overrun_periods(7.0, 3.0, "vehicle", 5.0) == 7.0     # given: as given
+
+
+# ----- against the SITL, the autopilot as shipped ---------------------------------------------------
+
+def _armed(port: int) -> bool:
+    w = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=250)
+    try:
+        hb = w.wait_heartbeat(timeout=5)
+        return bool(hb.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    finally:
+        w.close()
+
+
+OTTER = ("--vehicle", "otter", "--controller", "touristant_surge_heading", "--arm", "--duration", "2")
+SITL_CASES = [
+    # (id, sitl args, companion args, status, fragments, max seconds)
+    ("shipped RC_OVERRIDE_TIME 3 s", (), OTTER, 3,
+     ["RC_OVERRIDE_TIME is 3 s", "keeps its last command for 3 s", "param set RC_OVERRIDE_TIME 1",
+      "--set-override-timeout"], 30),
+    ("RC_OVERRIDE_TIME -1 never lapses", ("--param", "RC_OVERRIDE_TIME=-1"), OTTER, 3,
+     ["RC_OVERRIDE_TIME is -1 s", "forever", "param set RC_OVERRIDE_TIME 1"], 30),
+    ("no key against a signing autopilot", ("--signing-key", "{key}"), (*OTTER, "--set-override-timeout"), 3,
+     ["MAVLink 2 signing", "--signing-key FILE"], 30),
+    ("wrong key", ("--signing-key", "{key}"), (*OTTER, "--set-override-timeout", "--signing-key", "{wrong}"), 3,
+     ["signing check", "does not hold the autopilot's signing passphrase"], 12),
+    ("SYSID_MYGCS", ("--param", "SYSID_MYGCS=200"), (*OTTER, "--set-override-timeout"), 3,
+     ["SYSID_MYGCS is 200", "--sysid 200"], 30),
+]
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("sitl_args,argv,status,fragments,max_s", [c[1:] for c in SITL_CASES],
+                         ids=[c[0] for c in SITL_CASES])
+def test_refused_before_arming_exit_3(tmp_path, sitl_args, argv, status, fragments, max_s):
+    (tmp_path / "key").write_text("correct horse battery staple\n")
+    (tmp_path / "wrong").write_text("Tr0ub4dor&3\n")
+    files = {"key": str(tmp_path / "key"), "wrong": str(tmp_path / "wrong")}
+    with SitlProcess(*_fill(sitl_args, files), vehicle="otter", endpoints=("tcpin:127.0.0.1:0",)) as s:
+        t0 = time.monotonic()
+        r = subprocess.run([*CLI, "run", "--connect", f"tcp:127.0.0.1:{s.tcp_port}", *_fill(argv, files),
+                            "--log", str(tmp_path / "log")], capture_output=True, text=True, timeout=60)
+        took = time.monotonic() - t0
+        armed = _armed(s.tcp_port) if "--signing-key" not in sitl_args else False
+    assert r.returncode == status, r.stderr
+    for f in fragments:
+        assert f in r.stderr, (f, r.stderr)
+    assert "Traceback" not in r.stderr and "timed out" not in r.stderr
+    assert [ln for ln in r.stderr.splitlines() if ln.startswith("companion: refusing")], r.stderr
+    assert not armed                     # refused before arming
+    assert took <= max_s
