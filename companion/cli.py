@@ -42,11 +42,15 @@ def _check_clock(args) -> None:
         raise UsageError(f"--speedup {args.speedup:g} needs --clock vehicle (the wall clock runs at 1x)")
 
 
+def _discard(run) -> None:
+    if run is not None:
+        from companion.runlog import discard_run_dir
+        discard_run_dir(run)
+
+
 def _new_run_dir(base: str):
     from companion.runlog import new_run_dir
-    run = new_run_dir(base)
-    print(f"companion: logging to {run}", file=sys.stderr)
-    return run
+    return new_run_dir(base)
 
 
 def _cmd_run(args) -> int:
@@ -98,7 +102,10 @@ def _cmd_run(args) -> int:
     except StartupError as exc:
         print(f"companion: refusing to start: {exc}", file=sys.stderr)
         link.close()
+        _discard(log_dir)
         return EXIT_REFUSED
+    if log_dir:
+        print(f"companion: logging to {log_dir}", file=sys.stderr)
     stats = app.run(args.duration)
     if args.disarm_at_end:
         app.disarm()
@@ -141,7 +148,9 @@ def _cmd_steptest(args) -> int:
     except StartupError as exc:
         print(f"companion: refusing to start: {exc}", file=sys.stderr)
         link.close()
+        _discard(log_dir)
         return EXIT_REFUSED
+    print(f"companion steptest: logging to {log_dir}", file=sys.stderr)
     print(f"companion steptest: {len(steps)} steps, {total_duration_s(steps):.0f} s", file=sys.stderr)
     app.run()
     link.close()

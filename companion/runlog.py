@@ -62,6 +62,24 @@ def _point_latest(base: Path, name: str) -> None:
             (base / f"{LATEST}.txt").write_text(name + "\n")
 
 
+def discard_run_dir(run: Path) -> None:
+    """A start that was refused before it drove: remove its folder (only what the refused
+    attempt wrote) and point ``latest`` back at the newest run left, so a unit that restarts
+    on a refusal every few seconds neither fills the disk nor hides the last real run."""
+    import shutil
+    base = run.parent
+    shutil.rmtree(run, ignore_errors=True)
+    left = run_dirs(base)
+    link = base / LATEST
+    try:
+        if left:
+            _point_latest(base, left[-1].name)
+        elif link.is_symlink():
+            link.unlink()
+    except OSError:
+        pass
+
+
 def run_dirs(base: Path) -> list[Path]:
     """The timestamped run folders in ``base``, oldest first."""
     if not base.is_dir():
