@@ -48,6 +48,12 @@ def _discard(run) -> None:
         discard_run_dir(run)
 
 
+def _run_info(run, args, **what) -> None:
+    from companion.runlog import write_run_info
+    write_run_info(run, {**what, "sea": getattr(args, "sea", None), "connect": args.connect, "clock": args.clock,
+                         "speedup": args.speedup, "started_utc": run.name, "argv": sys.argv[1:]})
+
+
 def _new_run_dir(base: str):
     from companion.runlog import new_run_dir
     return new_run_dir(base)
@@ -87,6 +93,8 @@ def _cmd_run(args) -> int:
         except OSError as exc:
             raise UsageError(f"--gcs {args.gcs}: cannot open ({exc.strerror or exc}); choose a free port") from None
     log_dir = _new_run_dir(args.log) if args.log else None
+    if log_dir:
+        _run_info(log_dir, args, vehicle=vehicle.name, controller=controller.name, mission=mission.name)
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, compid=args.compid,
                          tlog=log_dir / "companion.tlog" if log_dir else None, signing_key=key)
     sp = SafetyParams.from_limits(controller.safety, resume=args.resume)
@@ -135,6 +143,7 @@ def _cmd_steptest(args) -> int:
                             "<steptest>")
     clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
     log_dir = _new_run_dir(args.log)
+    _run_info(log_dir, args, vehicle=vehicle.name, controller="steptest", mission=f"step tests {args.gains}")
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
     pipe = StepTestPipeline(steps, tuple([1500.0] * len(vehicle.actuators)))
     app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
@@ -263,6 +272,8 @@ def add_run_arguments(p) -> None:
     p.add_argument("--pilot-channel", type=usage.rc_channel,
                    help="RC channel whose switch (> 1700 us) means the pilot took over")
     add_override_argument(p)
+    p.add_argument("--sea", help="a note on the conditions, e.g. '10 m/s wind from N, 0.3 m waves': kept in the "
+                                 "run's run.json and the plots' titles")
     p.add_argument("--log-level", default="warning", choices=("debug", "info", "warning", "error"))
 
 

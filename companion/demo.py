@@ -16,7 +16,7 @@ import numpy as np
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.metrics import hold_metrics, step_metrics
-from companion.plot import plot_log, read_log
+from companion.plot import plot_log, read_log, sea_from_sitl_args
 from companion.runtime.app import Companion
 from companion.runtime.clock import VehicleClock
 from companion.runtime.link import AutopilotLink
@@ -125,7 +125,8 @@ def run_demo(args) -> int:
         sitl.terminate()
         sitl.wait(10)
     rows = report(out / "companion.csv", spec["steps"])
-    pngs = plot_log(out / "companion.csv", out)
+    pngs = plot_log(out / "companion.csv", out, title=f"companion demo: {args.vehicle}, {controller.name}, "
+                                                     f"{sea_from_sitl_args(spec['sitl_args'])}")
     wall = time.monotonic() - t0
     print(f"companion demo: {args.vehicle} in the SITL at {args.speedup:g}x, {spec['sitl_args']}, "
           f"{sum(s['duration_s'] for s in spec['steps'])} s mission in {wall:.1f} s wall")

@@ -62,6 +62,13 @@ def _point_latest(base: Path, name: str) -> None:
             (base / f"{LATEST}.txt").write_text(name + "\n")
 
 
+def write_run_info(run: Path, info: dict) -> None:
+    """``run.json``: what this run was (vehicle, controller, mission, sea, link, argv), for the
+    plots' titles and for whoever reads the log later."""
+    import json
+    (run / "run.json").write_text(json.dumps(info, indent=1) + "\n")
+
+
 def discard_run_dir(run: Path) -> None:
     """A start that was refused before it drove: remove its folder (only what the refused
     attempt wrote) and point ``latest`` back at the newest run left, so a unit that restarts

@@ -1,5 +1,6 @@
-"""``sitl demo``: what ``scripts/demo`` runs — reproduce seed 002's identification tables on
-the simulated mu_asv and show the other vehicles' open-loop behaviour in wind and waves."""
+"""``sitl demo``: the simulator on its own (``scripts/demo`` runs ``companion demo``, not this):
+reproduce seed 002's identification tables on the simulated mu_asv and show the other
+vehicles' open-loop behaviour in wind and waves."""
 from __future__ import annotations
 
 import math
@@ -45,5 +46,6 @@ def run_demo(args) -> int:
 
 
 def add_demo_parser(sub) -> None:
-    p = sub.add_parser("demo", help="the main job (see README)")
+    p = sub.add_parser("demo", help="seed 002 identification table of the simulated mu_asv and each vehicle's "
+                                    "drift in wind (the closed-loop demo is companion demo / scripts/demo)")
     p.set_defaults(func=run_demo)
