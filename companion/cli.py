@@ -82,6 +82,9 @@ def _cmd_run(args) -> int:
     if args.joystick:
         from companion.config.joystick import load_joystick
         joystick = load_joystick(args.joystick)
+        if joystick.source == "mavlink" and not args.gcs:
+            raise UsageError(f"--joystick {args.joystick}: its sticks come as MAVLink MANUAL_CONTROL from the ground "
+                             f"station: add --gcs URL (e.g. --gcs udpin:0.0.0.0:14550)")
     from companion.config.signing import signing_key_from_file
     key = signing_key_from_file(args.signing_key) if args.signing_key else None
     clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
@@ -122,6 +125,16 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _physical_vehicle(name: str, who: str):
+    """steptest and identify need the boat's physical vehicle file (its actuator layout)."""
+    from companion.config.vehicle import load_vehicle
+    vehicle = load_vehicle_any(name)
+    if getattr(vehicle, "model", None) == "first_order":
+        raise UsageError(f"--vehicle {name} is an identified first-order file; {who} needs the boat's physical "
+                         f"vehicle file (its actuator layout), e.g. --vehicle mu_asv")
+    return load_vehicle(name)
+
+
 def _cmd_steptest(args) -> int:
     from companion.config.controller import Controller
     from companion.config.mission import parse_mission
@@ -134,7 +147,7 @@ def _cmd_steptest(args) -> int:
     from companion.steptest import StepTestPipeline, schedule, total_duration_s
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
     _check_clock(args)
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = _physical_vehicle(args.vehicle, "steptest")
     gains = args.gains
     steps = schedule(vehicle, gains, surge_s=args.surge_s, yaw_s=args.yaw_s)
     # station-keeping: the tests need fresh position as well as attitude; any fault aborts (no resume)
@@ -176,7 +189,7 @@ def _cmd_identify(args) -> int:
     from companion.identify import identified_vehicle, identify_log, table, write_identified
     from companion.steptest import main_and_bow_thrusters
     from companion.runlog import resolve_csv
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = _physical_vehicle(args.vehicle, "identify")
     csv_path = resolve_csv(args.log)
     _check_log_csv(csv_path)
     results = identify_log(csv_path)
@@ -196,6 +209,11 @@ def _cmd_identify(args) -> int:
 
 
 def _cmd_demo(args) -> int:
+    try:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {args.out}: cannot create the folder ({exc.strerror or exc}): choose a folder "
+                         f"you can write to") from None
     from companion.demo import run_demo
     return run_demo(args)
 

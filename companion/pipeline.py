@@ -108,6 +108,8 @@ def check_files(model_vehicle: Vehicle | IdentifiedVehicle, controller: Controll
         ok = kind == "neutral" or kind == prof or (prof == "station-keeping" and kind == "surge-heading")
         if prof == "waypoints" and kind == "surge-heading":
             ok = True
+        if prof == "station-keeping" and kind == "waypoints":
+            ok = True   # line of sight feeds the surge and heading loops; position is watched
         if prof == "surge-roll" and kind == "surge-heading" and s.heading_deg is None:
             ok = True   # surge alone, roll rate held at zero
         if not ok:

@@ -170,6 +170,8 @@ class Companion:
     def _wait(self, predicate, timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
+            if not self.running:  # SIGINT/SIGTERM while starting: stop before anything is armed
+                raise StartupError(f"stopped ({self.stop_reason}) while waiting for {what}")
             self.link.heartbeat_if_due()
             self._pump()
             if predicate():
@@ -249,7 +251,8 @@ class Companion:
 
     def connect(self) -> None:
         if self.link.conn is None and not self.link.open():
-            raise StartupError(f"cannot open {self.link.url}")
+            raise StartupError(f"cannot open {self.link.url} ({self.link.open_error}): is the autopilot (or the "
+                               f"SITL) there and the URL right?")
         try:
             self._wait(lambda: self.link.last_heartbeat is not None or self._bad_signatures() > 20, 15.0,
                        "an autopilot heartbeat")
@@ -257,6 +260,8 @@ class Companion:
             raise StartupError(self._signing_problem() or str(exc)) from None
         if self._signing_problem():
             raise StartupError(self._signing_problem())
+        if self._frame_problem():
+            raise StartupError(self._frame_problem())
         n = len(self.vehicle.actuators)
         names = ["SYSID_MYGCS", "RC_OVERRIDE_TIME", "RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE"]
         names += [f"SERVO{i}_{k}" for i in range(1, n + 1) for k in ("FUNCTION", "MIN", "MAX", "TRIM", "REVERSED")]
@@ -311,6 +316,21 @@ class Companion:
             return ("the autopilot uses MAVLink 2 signing and drops unsigned commands: run with --signing-key FILE "
                     "(the file holding its signing passphrase)")
         return ""
+
+    def _frame_problem(self) -> str:
+        """The vehicle file's frame against the autopilot's HEARTBEAT type: a boat file needs Rover
+        with the boat frame (MAV_TYPE 11), a sub file ArduSub (12)."""
+        want = {"boat": mavutil.mavlink.MAV_TYPE_SURFACE_BOAT, "sub": mavutil.mavlink.MAV_TYPE_SUBMARINE}[self.frame]
+        got = self.link.last_heartbeat.type
+        if got == want:
+            return ""
+        if self.frame == "boat" and got == mavutil.mavlink.MAV_TYPE_GROUND_ROVER:
+            return ("the autopilot is a ground rover (HEARTBEAT type 10) but the vehicle file is a boat: set "
+                    "FRAME_CLASS 2 (boat) on the autopilot and reboot it")
+        names = {mavutil.mavlink.MAV_TYPE_SURFACE_BOAT: "a Rover boat (type 11)",
+                 mavutil.mavlink.MAV_TYPE_SUBMARINE: "ArduSub (type 12)"}
+        return (f"the vehicle file {self.vehicle.name} is for {names[want]} but the autopilot is "
+                f"{names.get(got, f'HEARTBEAT type {got}')}: give the vehicle file of this vehicle")
 
     def _bad_signatures(self) -> int:
         return self.link.conn.mav.signing.badsig_count if self.link.conn is not None and self.link.signing_key else 0

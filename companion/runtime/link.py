@@ -78,6 +78,8 @@ class AutopilotLink:
         self.last_heartbeat = None
         self._next_own_heartbeat = 0.0
         self._reopen_at = 0.0
+        self.open_error = ""          # why the last open failed (for the refusal's one line)
+        self._opened_once = False
 
     def open(self) -> bool:
         try:
@@ -99,9 +101,12 @@ class AutopilotLink:
                     _orig(msg)
                     link.tlog.write(bytes(msg.get_msgbuf()))
                 self.conn.mav.send = _sent
+            self._opened_once = True
             return True
         except (OSError, ValueError) as exc:
-            log.warning("cannot open %s: %s", self.url, exc)
+            # before the first open the caller reports it (one line); afterwards each retry is news
+            (log.warning if self._opened_once else log.debug)("cannot open %s: %s", self.url, exc)
+            self.open_error = getattr(exc, "strerror", None) or str(exc)
             self.conn = None
             self._reopen_at = time.monotonic() + 1.0
             return False

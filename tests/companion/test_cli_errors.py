@@ -101,6 +101,15 @@ USAGE_CASES = [
     ("identified: step beyond E", _run("--vehicle", "mu_asv_identified", "--controller", "identified_surge_heading",
                                        "--mission", "{too_fast}"), 2, ["allowed -1.5 .. 1.92 m/s"]),
     ("step that sets nothing", _run(*MU, "--mission", "{nothing}"), 2, ["sets nothing", "neutral: yes"]),
+    ("no default mission for the profile", _run("--vehicle", "auv_2dof", "--controller", "auv_surge_roll"), 2,
+     ["has no default mission", "--mission FILE"]),
+    ("mavlink joystick without --gcs", _run("--vehicle", "otter", "--controller", "touristant_surge_heading",
+                                            "--joystick", "qgc"), 2, ["MANUAL_CONTROL", "add --gcs URL"]),
+    ("steptest on an identified file", ["steptest", "--connect", UNUSED, "--vehicle", "mu_asv_identified", "--log",
+                                        "{empty_dir}"], 2, ["identified first-order file", "physical vehicle file"]),
+    ("identify with an identified file", ["identify", "{empty_dir}", "--vehicle", "mu_asv_identified"], 2,
+     ["identified first-order file"]),
+    ("demo out under a file", ["demo", "--out", "{file}/demo"], 2, ["--out", "cannot create the folder"]),
     ("seed002 law on a physical vehicle", _run("--vehicle", "mu_asv", "--controller", "mu_asv_ga1"), 2,
      ["seed002 runs on an identified first-order vehicle"]),
 ]
@@ -180,6 +189,11 @@ SITL_CASES = [
      ["signing check", "does not hold the autopilot's signing passphrase"], 12),
     ("SYSID_MYGCS", ("--param", "SYSID_MYGCS=200"), (*OTTER, "--set-override-timeout"), 3,
      ["SYSID_MYGCS is 200", "--sysid 200"], 30),
+    ("AUV file against a boat", (), ("--vehicle", "auv_2dof", "--controller", "auv_surge_roll", "--mission",
+                                     "{auv_mission}", "--arm", "--set-override-timeout"), 3,
+     ["auv_2dof is for ArduSub (type 12) but the autopilot is a Rover boat (type 11)"], 30),
+    ("boat file against ArduSub", ("vehicle=auv_2dof",), (*OTTER, "--set-override-timeout"), 3,
+     ["otter is for a Rover boat (type 11) but the autopilot is ArduSub (type 12)"], 30),
 ]
 
 
@@ -189,8 +203,11 @@ SITL_CASES = [
 def test_refused_before_arming_exit_3(tmp_path, sitl_args, argv, status, fragments, max_s):
     (tmp_path / "key").write_text("correct horse battery staple\n")
     (tmp_path / "wrong").write_text("Tr0ub4dor&3\n")
-    files = {"key": str(tmp_path / "key"), "wrong": str(tmp_path / "wrong")}
-    with SitlProcess(*_fill(sitl_args, files), vehicle="otter", endpoints=("tcpin:127.0.0.1:0",)) as s:
+    (tmp_path / "auv.yaml").write_text("name: auv\nsteps:\n  - {duration_s: 10, surge_m_s: 1.0, roll_rate_deg_s: 5}\n")
+    files = {"key": str(tmp_path / "key"), "wrong": str(tmp_path / "wrong"), "auv_mission": str(tmp_path / "auv.yaml")}
+    vehicle = next((a.split("=", 1)[1] for a in sitl_args if a.startswith("vehicle=")), "otter")
+    sitl_args = [a for a in sitl_args if not a.startswith("vehicle=")]
+    with SitlProcess(*_fill(sitl_args, files), vehicle=vehicle, endpoints=("tcpin:127.0.0.1:0",)) as s:
         t0 = time.monotonic()
         r = subprocess.run([*CLI, "run", "--connect", f"tcp:127.0.0.1:{s.tcp_port}", *_fill(argv, files),
                             "--log", str(tmp_path / "log")], capture_output=True, text=True, timeout=60)
