@@ -352,6 +352,8 @@ class Companion:
             try:
                 self._wait(lambda: "RC_OVERRIDE_TIME" in self.params, 1.0, "the RC_OVERRIDE_TIME echo")
             except StartupError:
+                if not self.running:
+                    raise
                 continue
             if abs(self.params["RC_OVERRIDE_TIME"] - MAX_OVERRIDE_TIME_S) < 1e-3:
                 log.warning("set RC_OVERRIDE_TIME %g s (was %g s)", MAX_OVERRIDE_TIME_S, ot)
@@ -403,6 +405,8 @@ class Companion:
                 self._wait(done, 1.0, what)
                 return
             except StartupError:
+                if not self.running:
+                    raise
                 continue
         texts = "; ".join(self.statustexts[-3:])
         raise StartupError(f"the autopilot refused {what}" + (f" ({texts})" if texts else ""))
