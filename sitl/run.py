@@ -156,10 +156,16 @@ def cmd_run(args) -> int:
     key = None
     if args.signing_key:
         from companion.config.signing import signing_key_from_file
+        from companion.usage import signing_key_file
+        try:
+            signing_key_file(args.signing_key)
+        except argparse.ArgumentTypeError as exc:
+            print(f"sitl: --signing-key {exc}", file=sys.stderr)
+            return 2
         key = signing_key_from_file(args.signing_key)
     try:
         endpoints = [open_endpoint(url, key) for url in (args.mavlink or ["tcpin:127.0.0.1:5760"])]
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, OverflowError) as exc:
         print(f"sitl: {exc}", file=sys.stderr)
         return 2
     runtime = Runtime(ap, endpoints, args.speedup)

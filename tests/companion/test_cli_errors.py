@@ -220,3 +220,21 @@ def test_refused_before_arming_exit_3(tmp_path, sitl_args, argv, status, fragmen
     assert [ln for ln in r.stderr.splitlines() if ln.startswith("companion: refusing")], r.stderr
     assert not armed                     # refused before arming
     assert took <= max_s
+
+
+SITL_USAGE = [
+    ("sitl vehicle name", ["run", "--vehicle", "nope"], ["params/vehicles/", "mu_asv"]),
+    ("sitl signing key missing", ["run", "--signing-key", "/nonexistent/key"], ["--signing-key", "no such file"]),
+    ("sitl port out of range", ["run", "--mavlink", "tcpin:127.0.0.1:99999"], ["port must be 0-65535"]),
+    ("sitl speedup 0", ["run", "--speedup", "0"], ["--speedup must be > 0"]),
+]
+
+
+@pytest.mark.parametrize("argv,fragments", [c[1:] for c in SITL_USAGE], ids=[c[0] for c in SITL_USAGE])
+def test_sitl_usage_errors(argv, fragments):
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", *argv, "--exit-after", "1"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 2, r.stderr
+    for f in fragments:
+        assert f in r.stderr
+    _one_clean_line(r.stderr)
