@@ -298,7 +298,8 @@ def add_run_arguments(p) -> None:
 def add_override_argument(p) -> None:
     p.add_argument("--set-override-timeout", action="store_true",
                    help="if the autopilot's RC_OVERRIDE_TIME is longer than 1 s (ArduPilot ships 3 s), set it to "
-                        "1 s (PARAM_SET, checked against the PARAM_VALUE echo) instead of refusing to start")
+                        "1 s (PARAM_SET, checked against the PARAM_VALUE echo; ArduPilot keeps it) instead of "
+                        "refusing to start")
 
 
 def build_parser() -> argparse.ArgumentParser:

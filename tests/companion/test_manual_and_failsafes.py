@@ -229,7 +229,10 @@ def test_link_drop_releases_and_resumes(tmp_path):
 
 def test_station_keeping_under_loss_and_delay(tmp_path):
     speedup = 5.0
-    with SitlProcess("--wind", "10,0", "--waves", "0.3", vehicle="mu_asv", speedup=speedup,
+    # RC_OVERRIDE_TIME 1 at boot: the companion's PARAM_SET would shift the seeded losses onto its
+    # stream requests, and a lost GPS_RAW_INT interval is not asked again (GPS stays at 1 Hz)
+    with SitlProcess("--wind", "10,0", "--waves", "0.3", "--param", "RC_OVERRIDE_TIME=1", vehicle="mu_asv",
+                     speedup=speedup,
                      endpoints=("tcpin:127.0.0.1:0", "udpin:127.0.0.1:0")) as sitl:
         proxy = UdpProxy(sitl.udp_port, seed=7)
         proxy.loss, proxy.delay_s = 0.20, 0.100 / speedup   # 100 ms of vehicle time
