@@ -43,6 +43,8 @@ ACK_TRIES = 3
 NAV_READY_TIMEOUT_S = 120.0  # vehicle seconds: real Rover's EKF takes ~20-40 s after boot to use GPS
 
 
+MAX_OVERRIDE_TIME_S = 1.0  # the last override may hold this long after the companion dies or its link is cut
+OVERRIDE_FIX = f"param set RC_OVERRIDE_TIME {MAX_OVERRIDE_TIME_S:g}"
 HEARTBEAT_STATE_MAX_AGE_S = 5.0  # the arming state and mode come only with HEARTBEAT
 RELEASE_REPEAT_S = 0.3  # vehicle seconds of repeated release frames at the end
 TRANSFER_S = 2.0  # after MANUAL -> AUTO, outputs move at most the configured slew per tick for this long
@@ -82,7 +84,8 @@ class Companion:
                  output: str = "rc-override", rate_hz: float | None = None, log_dir: Path | None = None,
                  arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False,
                  joystick=None, gcs=None, pilot_channel: int | None = None, pipeline=None,
-                 overrun_periods: float | None = None, abort_on_fault: bool = False):
+                 overrun_periods: float | None = None, abort_on_fault: bool = False,
+                 set_override_timeout: bool = False):
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
@@ -95,6 +98,7 @@ class Companion:
         self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
         self.overrun_periods = overrun_periods or controller.safety.overrun_periods
         self.abort_on_fault = abort_on_fault  # step tests: a fault ends the run instead of waiting to resume
+        self.set_override_timeout = set_override_timeout  # PARAM_SET RC_OVERRIDE_TIME 1 if longer, checked
         self.frame = vehicle.frame
         self.nav = NavEstimate()
         self.params: dict[str, float] = {}
@@ -194,6 +198,8 @@ class Companion:
     def _wait(self, predicate, timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
+            if not self.running:  # SIGINT/SIGTERM while starting: stop before anything is armed
+                raise StartupError(f"stopped ({self.stop_reason}) while waiting for {what}")
             self.link.heartbeat_if_due()
             self._pump()
             if predicate():
@@ -349,8 +355,17 @@ class Companion:
 
     def connect(self) -> None:
         if self.link.conn is None and not self.link.open():
-            raise StartupError(f"cannot open {self.link.url}")
-        self._wait(lambda: self.link.last_heartbeat is not None, 15.0, "an autopilot heartbeat")
+            raise StartupError(f"cannot open {self.link.url} ({self.link.open_error}): is the autopilot (or the "
+                               f"SITL) there and the URL right?")
+        try:
+            self._wait(lambda: self.link.last_heartbeat is not None or self._bad_signatures() > 20, 15.0,
+                       "an autopilot heartbeat")
+        except StartupError as exc:
+            raise StartupError(self._signing_problem() or str(exc)) from None
+        if self._signing_problem():
+            raise StartupError(self._signing_problem())
+        if self._frame_problem():
+            raise StartupError(self._frame_problem())
         servo_fn = [f"SERVO{n}_FUNCTION" for n in range(1, firmware.SERVO_CHANNELS_READ + 1)]
         optional = firmware.GCS_SYSID_PARAMS + ("RC_OPTIONS", "RCMAP_ROLL", "RCMAP_THROTTLE")
         optional += tuple(f"RC{c}_{k}" for c in range(1, 9) for k in ("MIN", "MAX", "TRIM", "DZ"))
@@ -362,6 +377,8 @@ class Companion:
         self._bind_outputs()
         if self.binding is not None:
             self._read_params([f"SERVO{n}_{k}" for n in self.binding.channels for k in ("MIN", "MAX", "TRIM", "REVERSED")])
+        if self.set_override_timeout and self._uses_overrides():
+            self._shorten_override_timeout()
         # ArduPilot's own override-disable switch (RCx_OPTION 46) is a pilot takeover switch too
         self.pilot_channels += [c for c in range(1, 17) if int(self.params.get(f"RC{c}_OPTION", 0)) == 46]
         self._open_sticks()
@@ -441,11 +458,74 @@ class Companion:
             self.mavlink_sticks = MavlinkManualControl(self.clock, cfg.trusted_sysids)
             self.sticks = self.mavlink_sticks
 
+    def _signing_problem(self) -> str:
+        """MAVLink 2 signing that does not match: a wrong key (the autopilot's frames fail the
+        check, none gets through) or no key against an autopilot that signs (it drops ours)."""
+        conn = self.link.conn
+        if conn is None:
+            return ""
+        if self.link.signing_key and conn.mav.signing.badsig_count > 0 and self.link.last_heartbeat is None:
+            return (f"the autopilot's frames fail the MAVLink 2 signing check ({conn.mav.signing.badsig_count} "
+                    f"with a bad signature): the --signing-key file does not hold the autopilot's signing "
+                    f"passphrase; give the file it was set up with")
+        hb = self.link.last_heartbeat
+        if not self.link.signing_key and hb is not None and hb.get_header().incompat_flags & 1:
+            return ("the autopilot uses MAVLink 2 signing and drops unsigned commands: run with --signing-key FILE "
+                    "(the file holding its signing passphrase)")
+        return ""
+
+    def _frame_problem(self) -> str:
+        """The vehicle file's frame against the autopilot's HEARTBEAT type: a boat file needs Rover
+        with the boat frame (MAV_TYPE 11), a sub file ArduSub (12)."""
+        want = {"boat": mavutil.mavlink.MAV_TYPE_SURFACE_BOAT, "sub": mavutil.mavlink.MAV_TYPE_SUBMARINE}[self.frame]
+        got = self.link.last_heartbeat.type
+        if got == want:
+            return ""
+        if self.frame == "boat" and got == mavutil.mavlink.MAV_TYPE_GROUND_ROVER:
+            return ("the autopilot is a ground rover (HEARTBEAT type 10) but the vehicle file is a boat: set "
+                    "FRAME_CLASS 2 (boat) on the autopilot and reboot it")
+        names = {mavutil.mavlink.MAV_TYPE_SURFACE_BOAT: "a Rover boat (type 11)",
+                 mavutil.mavlink.MAV_TYPE_SUBMARINE: "ArduSub (type 12)"}
+        return (f"the vehicle file {self.vehicle.name} is for {names[want]} but the autopilot is "
+                f"{names.get(got, f'HEARTBEAT type {got}')}: give the vehicle file of this vehicle")
+
+    def _bad_signatures(self) -> int:
+        return self.link.conn.mav.signing.badsig_count if self.link.conn is not None and self.link.signing_key else 0
+
+    def _uses_overrides(self) -> bool:
+        return self.output_name in ("rc-override", "rc-passthrough", "manual-control")
+
+    def _shorten_override_timeout(self) -> None:
+        """--set-override-timeout: PARAM_SET RC_OVERRIDE_TIME to the safe value when it is longer
+        (or never lapses), and believe it only from the autopilot's PARAM_VALUE echo."""
+        ot = self.params.get("RC_OVERRIDE_TIME", 3.0)
+        if 0 < ot <= MAX_OVERRIDE_TIME_S:
+            return
+        mav, tgt = self.link.mav, self.link.target_system
+        self.params.pop("RC_OVERRIDE_TIME", None)
+        for _ in range(5):
+            self.link.send(mav.param_set_encode(tgt, 1, b"RC_OVERRIDE_TIME", MAX_OVERRIDE_TIME_S,
+                                                mavutil.mavlink.MAV_PARAM_TYPE_REAL32))
+            try:
+                self._wait(lambda: "RC_OVERRIDE_TIME" in self.params, 1.0, "the RC_OVERRIDE_TIME echo")
+            except StartupError:
+                if not self.running:
+                    raise
+                continue
+            if abs(self.params["RC_OVERRIDE_TIME"] - MAX_OVERRIDE_TIME_S) < 1e-3:
+                log.warning("set RC_OVERRIDE_TIME %g s (was %g s)", MAX_OVERRIDE_TIME_S, ot)
+                return
+            break
+        got = self.params.get("RC_OVERRIDE_TIME")
+        raise StartupError(f"the autopilot did not take RC_OVERRIDE_TIME {MAX_OVERRIDE_TIME_S:g} (it answered "
+                           f"{'nothing' if got is None else f'{got:g}'}); set it on the autopilot: {OVERRIDE_FIX}")
+
     def preflight_problems(self) -> list[str]:
-        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1), and outputs
-        the vehicle file names that the autopilot does not drive."""
+        """Why ArduPilot would silently drop what we send (REFERENCE.md section 1), outputs the
+        vehicle file names that the autopilot does not drive, or a last command kept driving for
+        long after we are gone."""
         problems = list(self._binding_problems)
-        if self.output_name in ("rc-override", "rc-passthrough", "manual-control"):
+        if self._uses_overrides():
             g = self.gcs_sysid
             if g is None:
                 problems.append(f"the autopilot has neither {' nor '.join(firmware.GCS_SYSID_PARAMS)}: cannot tell "
@@ -459,6 +539,11 @@ class Companion:
                 problems.append("autopilot RC_OVERRIDE_TIME is 0: overrides are disabled")
             elif 0 < ot < 3 * self.period_s:
                 problems.append(f"RC_OVERRIDE_TIME {ot:g} s is shorter than three control periods")
+            elif ot < 0 or ot > MAX_OVERRIDE_TIME_S:
+                lasts = "forever" if ot < 0 else f"for {ot:g} s"
+                problems.append(f"autopilot RC_OVERRIDE_TIME is {ot:g} s: if the companion dies or its link is cut "
+                                f"the boat keeps its last command {lasts}; fix: {OVERRIDE_FIX} (or start with "
+                                f"--set-override-timeout)")
             if int(self.params.get("RC_OPTIONS", 0)) & 2:
                 problems.append("autopilot RC_OPTIONS bit 1 is set: it ignores MAVLink overrides")
         return problems
@@ -481,6 +566,8 @@ class Companion:
                 self._wait(done, 1.0, what)
                 return
             except StartupError:
+                if not self.running:
+                    raise
                 continue
         texts = "; ".join(self.statustexts[-3:])
         raise StartupError(f"the autopilot refused {what}" + (f" ({texts})" if texts else ""))

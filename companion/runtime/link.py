@@ -37,11 +37,17 @@ def pymavlink_url(url: str) -> tuple[str, int | None]:
 class TlogWriter:
     """Each record: 8-byte big-endian microseconds since the epoch, then the raw frame."""
 
+    FLUSH_S = 0.5  # a SIGKILL loses at most this much
+
     def __init__(self, path: Path):
         self.f = open(path, "wb")
+        self._flushed = time.monotonic()
 
     def write(self, frame: bytes) -> None:
         self.f.write(struct.pack(">Q", int(time.time() * 1e6)) + frame)
+        if time.monotonic() - self._flushed >= self.FLUSH_S:
+            self.f.flush()
+            self._flushed = time.monotonic()
 
     def close(self) -> None:
         self.f.close()
@@ -121,6 +127,8 @@ class AutopilotLink:
         self.last_heartbeat = None
         self._next_own_heartbeat = 0.0
         self._reopen_at = 0.0
+        self.open_error = ""          # why the last open failed (for the refusal's one line)
+        self._opened_once = False
 
     def open(self) -> bool:
         try:
@@ -142,9 +150,12 @@ class AutopilotLink:
                     _orig(msg)
                     link.tlog.write(bytes(msg.get_msgbuf()))
                 self.conn.mav.send = _sent
+            self._opened_once = True
             return True
         except (OSError, ValueError) as exc:
-            log.warning("cannot open %s: %s", self.url, exc)
+            # before the first open the caller reports it (one line); afterwards each retry is news
+            (log.warning if self._opened_once else log.debug)("cannot open %s: %s", self.url, exc)
+            self.open_error = getattr(exc, "strerror", None) or str(exc)
             self.conn = None
             self._reopen_at = time.monotonic() + 1.0
             return False

@@ -7,7 +7,6 @@ release, not the timeout, is what must bring the outputs back to neutral.
 """
 from __future__ import annotations
 
-import os
 import re
 import signal
 import socket
