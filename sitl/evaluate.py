@@ -5,7 +5,9 @@ Scenarios
                   (30)-(34), eta = phi = 1, set-points 4.6 m/s surge, 1 m/s sway, 1 rad/s yaw
                   together, 40 s, in three sea states.  Variant "paper": the controller knows
                   the wind and wave forces (sampled at each 50 Hz tick, held over it, as a real
-                  force sensor would be); "realistic": it does not.
+                  force sensor would be); "realistic": it does not; "robust": it does not either,
+                  and estimates them (the dob law: a disturbance observer beside the same
+                  model, eta = phi = 1 still), judged against issue 10's targets.
   seed000         auv_2dof through the companion's pipeline (params/controllers/auv_surge_roll):
                   surge 1.5 m/s while a roll rate of 10 deg/s is held, 60 s.
   seed002_dps     mu_asv station keeping with seed 002's simple DPS, GA1 and GA2 (and the
@@ -24,7 +26,7 @@ import numpy as np
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle
-from companion.control.seed001 import seed001_control
+from companion.control.seed001 import ObserverState, seed001_control, seed001_robust
 from companion.frames import wrap_pi
 from companion.metrics import sliding_condition, step_metrics
 from companion.vehicle_model import PhysicalModel
@@ -59,6 +61,13 @@ PAPER_TABLE2 = {
 }
 SEED001_SETPOINTS = {"surge": 4.6, "sway": 1.0, "yaw": 1.0}   # m/s, m/s, rad/s
 SEED001_STATE_INDEX = {"surge": 4, "sway": 5, "yaw": 6}
+# The robust variant's observer: the virtual inputs act at once and the state is measured
+# without noise, so it can follow the wave force (40 rad/s, at 50 Hz; 10 rad/s leaves 1.6 % RMS)
+ROBUST_OBSERVER_RAD_S = 40.0
+VARIANTS = ("paper", "realistic", "robust")
+# issue 10's targets for the robust variant, per condition: steady %, overshoot %, settling s
+ROBUST_TARGETS = {"no environment": (0.5, 2.0, 15.0), "wind 15 m/s, waves 0.4 m": (0.5, 2.0, 15.0),
+                  "wind 23 m/s, waves 0.6 m": (1.0, 5.0, 20.0)}
 
 
 @dataclass
@@ -71,6 +80,7 @@ class Run:
     eta: dict[str, float]
     phi: dict[str, float]
     track: np.ndarray | None = None   # (ticks, 2) north, east
+    saturation_share: float | None = None   # of the ticks where a virtual input hit its limit
 
 
 def run_seed001(variant: str, environment: EnvironmentConfig, seed: int = 1, duration_s: float = 40.0,
@@ -82,18 +92,26 @@ def run_seed001(variant: str, environment: EnvironmentConfig, seed: int = 1, dur
     ticks = int(round(duration_s * rate_hz))
     t, xs, ss = np.empty(ticks), np.empty((ticks, 3)), np.empty((ticks, 3))
     sp = SEED001_SETPOINTS
+    vi = vehicle.virtual_inputs
+    obs, saturated = ObserverState(), 0
     for k in range(ticks):
         x = vessel.state
-        known = vessel.environment_forces() if variant == "paper" else (0.0, 0.0, 0.0)
-        c = seed001_control(model, x[4], x[5], x[6], sp["surge"], sp["sway"], sp["yaw"], eta, phi, known)
+        if variant == "robust":
+            c, obs = seed001_robust(model, x[4], x[5], x[6], sp["surge"], sp["sway"], sp["yaw"], eta, phi, obs,
+                                    1.0 / rate_hz, ROBUST_OBSERVER_RAD_S)
+        else:
+            known = vessel.environment_forces() if variant == "paper" else (0.0, 0.0, 0.0)
+            c = seed001_control(model, x[4], x[5], x[6], sp["surge"], sp["sway"], sp["yaw"], eta, phi, known)
         t[k] = vessel.time_s
         ss[k] = (c.surge.s, c.sway.s, c.yaw.s)
+        saturated += (abs(c.x_prop_n) > vi.max_thrust_n or abs(c.delta1_rad) > vi.max_delta_rad
+                      or abs(c.delta2_rad) > vi.max_delta_rad)
         for _ in range(substeps):
             vessel.step_virtual(c.x_prop_n, c.delta1_rad, c.delta2_rad)
         xs[k] = [vessel.state[SEED001_STATE_INDEX[m]] for m in sp]
     motions = list(sp)
     return Run(t, {m: xs[:, i] for i, m in enumerate(motions)}, dict(sp), {m: ss[:, i] for i, m in enumerate(motions)},
-               {m: eta for m in motions}, {m: phi for m in motions})
+               {m: eta for m in motions}, {m: phi for m in motions}, saturation_share=saturated / ticks)
 
 
 def run_seed000(duration_s: float = 60.0, surge_m_s: float = 1.5, roll_rate_deg_s: float = 10.0) -> Run:
@@ -121,6 +139,8 @@ def _step_record(scenario: str, condition: str, motion: str, run: Run, variant: 
     rec = {"scenario": scenario, "condition": condition, "motion": motion}
     if variant:
         rec["variant"] = variant
+    if run.saturation_share is not None:
+        rec["saturation_share"] = round(run.saturation_share, 4)
     rec.update({
         "setpoint": target, "steady_error_pct": round(m.steady_error_pct, 4),
         "tracking_rms_pct": round(float(np.sqrt(np.mean((y[tail] - target) ** 2)) / abs(target) * 100.0), 4),
@@ -137,15 +157,21 @@ def _step_record(scenario: str, condition: str, motion: str, run: Run, variant: 
 
 def seed001_records(seed: int = 1, runs: dict | None = None) -> list[dict]:
     out = []
-    for variant in ("paper", "realistic"):
+    for variant in VARIANTS:
         for cond, env in CONDITIONS.items():
             run = run_seed001(variant, env, seed)
             if runs is not None:
                 runs[(variant, cond)] = run
             for motion in SEED001_SETPOINTS:
                 err, settle = PAPER_TABLE2[(cond, motion)]
-                out.append(_step_record("seed001_table2", cond, motion, run, variant,
-                                        {"steady_error_pct": err, "settling_time_s": settle, "overshoot_pct": 0.0}))
+                rec = _step_record("seed001_table2", cond, motion, run, variant,
+                                   {"steady_error_pct": err, "settling_time_s": settle, "overshoot_pct": 0.0})
+                if variant == "robust":
+                    rec["targets"] = dict(zip(("steady_error_pct", "overshoot_pct", "settling_time_s"),
+                                              ROBUST_TARGETS[cond]))
+                    rec["passed"] = (rec["settling_time_s"] is not None
+                                     and all(rec[k] <= v for k, v in rec["targets"].items()))
+                out.append(rec)
     return out
 
 
@@ -198,9 +224,10 @@ def evaluate(seed: int = 1, runs: dict | None = None) -> list[dict]:
 def text_report(records: list[dict]) -> str:
     lines = ["Definitions:"] + [f"  {k}: {v}" for k, v in DEFINITIONS.items()]
     lines.append("")
-    lines.append("Seed 001 Table 2 (touristant, virtual inputs, eta = phi = 1): ours [paper]")
+    lines.append("Seed 001 Table 2 (touristant, virtual inputs, eta = phi = 1): ours [paper]; robust: issue 10's "
+                 "targets (15 m/s: <= 0.5 %, <= 2 %, <= 15 s; 23 m/s: <= 1 %, <= 5 %, <= 20 s)")
     lines.append(f"  {'variant':<10} {'condition':<26} {'motion':<6} {'steady %':>17} {'settling s':>15} "
-                 f"{'overshoot %':>12} {'rms %':>7} {'sliding':>7} {'reach s (bound)':>16}")
+                 f"{'overshoot %':>12} {'rms %':>7} {'sliding':>7} {'reach s (bound)':>16} {'sat %':>6}")
     for r in records:
         if r["scenario"] != "seed001_table2":
             continue
@@ -210,7 +237,8 @@ def text_report(records: list[dict]) -> str:
         lines.append(f"  {r['variant']:<10} {r['condition']:<26} {r['motion']:<6} "
                      f"{r['steady_error_pct']:>8.3f} [{p['steady_error_pct']:>5.2f}] {settle:>6} [{p['settling_time_s']:>5.1f}] "
                      f"{r['overshoot_pct']:>8.2f} [0] {r['tracking_rms_pct']:>7.3f} {r['sliding_condition_share']:>7.2f} "
-                     f"{reach:>6} ({r['reaching_bound_s']:.2f})")
+                     f"{reach:>6} ({r['reaching_bound_s']:.2f}) {100 * r['saturation_share']:>6.1f}"
+                     + ("" if "passed" not in r else "  pass" if r["passed"] else "  FAIL"))
     lines.append("")
     lines.append("Seed 000 (auv_2dof, companion pipeline): claim steady error <= 1 %")
     for r in records:
@@ -250,7 +278,7 @@ def plot(runs: dict, directory: Path) -> list[Path]:
     directory.mkdir(parents=True, exist_ok=True)
     written = []
     units = {"surge": "u (m/s)", "sway": "v (m/s)", "yaw": "r (rad/s)"}
-    for variant in ("paper", "realistic"):
+    for variant in VARIANTS:
         fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         for ax, motion in zip(axes, SEED001_SETPOINTS):
             for cond in CONDITIONS:
@@ -261,8 +289,8 @@ def plot(runs: dict, directory: Path) -> list[Path]:
             ax.set_title(f"{motion}", fontsize=9)
         axes[0].legend(fontsize=8)
         axes[-1].set_xlabel("time (s)")
-        fig.suptitle(f"Seed 001 touristant SMC, {variant} variant (controller "
-                     f"{'knows' if variant == 'paper' else 'does not know'} wind and waves)")
+        knows = {"paper": "knows", "realistic": "does not know", "robust": "estimates"}[variant]
+        fig.suptitle(f"Seed 001 touristant SMC, {variant} variant (controller {knows} wind and waves)")
         written.append(_save(fig, directory / f"seed001_{variant}.png"))
     run = runs["seed000"]
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)

@@ -40,3 +40,23 @@ def observe(estimate: float, x: float, x_prev: float | None, model_rate: float, 
         return estimate
     gain = 1.0 - math.exp(-bandwidth_rad_s * dt)  # exact discretisation of the first-order filter
     return estimate + gain * ((x - x_prev) / dt - model_rate - estimate)
+
+
+def observe_with_rate(estimate: float, rate: float, x: float, x_prev: float | None, model_rate: float, dt: float,
+                      bandwidth_rad_s: float) -> tuple[float, float]:
+    """A second-order observer for disturbances that change within a few ticks (wave forces on
+    an actuator without lag): a critically damped alpha-beta tracker of the same residual that
+    also estimates d's rate of change.  Returns (d at the middle of the last tick, its rate);
+    ``predict`` moves it to the middle of the next tick, where the command acts.  Suited to
+    clean measurements (its noise gain is higher than ``observe``'s)."""
+    if x_prev is None or dt <= 0.0:
+        return estimate, rate
+    theta = math.exp(-bandwidth_rad_s * dt)
+    alpha, beta = 1.0 - theta * theta, (1.0 - theta) ** 2
+    predicted = estimate + rate * dt
+    innovation = (x - x_prev) / dt - model_rate - predicted
+    return predicted + alpha * innovation, rate + beta / dt * innovation
+
+
+def predict(estimate: float, rate: float, ahead_s: float) -> float:
+    return estimate + rate * ahead_s

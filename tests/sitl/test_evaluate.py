@@ -54,6 +54,23 @@ def test_table2_realistic_variant_grows_with_the_environment(result, motion):
     assert _table2(records, "realistic", motion, "settling_time_s")[2] is None
 
 
+@pytest.mark.parametrize("motion", ["surge", "sway", "yaw"])
+def test_table2_robust_variant_meets_issue_10_without_knowing_the_sea(result, motion):
+    """The dob law, the paper's eta = phi = 1, wind and waves unknown: 15 m/s + 0.4 m steady <= 0.5 %,
+    overshoot <= 2 %, in the 2 % band within 15 s; 23 m/s + 0.6 m: <= 1 %, <= 5 %, <= 20 s."""
+    records, _ = result
+    err = _table2(records, "robust", motion, "steady_error_pct")
+    over = _table2(records, "robust", motion, "overshoot_pct")
+    settle = _table2(records, "robust", motion, "settling_time_s")
+    assert err[1] <= 0.5 and over[1] <= 2.0 and settle[1] is not None and settle[1] <= 15.0, (err, over, settle)
+    assert err[2] <= 1.0 and over[2] <= 5.0 and settle[2] is not None and settle[2] <= 20.0, (err, over, settle)
+    assert all(_table2(records, "robust", motion, "passed"))
+    # where the realistic variant (same law, no observer) never settles
+    assert _table2(records, "realistic", motion, "settling_time_s")[1:] == [None, None]
+    # how often the inputs were at their limits is recorded (here 0.6 % and 1.4 % of the ticks)
+    assert max(_table2(records, "robust", motion, "saturation_share")) < 0.05
+
+
 def test_table2_sliding_condition(result):
     records, _ = result
     surge = [r for r in records if r["scenario"] == "seed001_table2" and r["motion"] == "surge"]
@@ -87,7 +104,7 @@ def test_cli_json_records_and_plots(tmp_path, capsys):
     assert main(["evaluate", "--json", "--plot", str(tmp_path)]) == 0
     records = json.loads(capsys.readouterr().out)
     table2 = [r for r in records if r["scenario"] == "seed001_table2"]
-    assert len(table2) == 2 * 3 * 3
+    assert len(table2) == 3 * 3 * 3     # paper, realistic, robust x three seas x three motions
     for r in table2:
         assert {"scenario", "condition", "motion", "steady_error_pct", "settling_time_s", "overshoot_pct",
                 "sliding_condition_share", "paper"} <= set(r)
@@ -95,5 +112,6 @@ def test_cli_json_records_and_plots(tmp_path, capsys):
         assert "2 %" in r["definitions"]["settling_time_s"] and "25 %" in r["definitions"]["steady_error_pct"]
     calm_surge = next(r for r in table2 if r["condition"] == "no environment" and r["motion"] == "surge")
     assert calm_surge["paper"] == {"steady_error_pct": 0.12, "settling_time_s": 8.5, "overshoot_pct": 0.0}
-    for name in ("seed001_paper.png", "seed001_realistic.png", "seed000_auv.png", "seed002_dps.png"):
+    for name in ("seed001_paper.png", "seed001_realistic.png", "seed001_robust.png", "seed000_auv.png",
+                 "seed002_dps.png"):
         assert (tmp_path / name).stat().st_size > 10_000
