@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -327,10 +328,23 @@ def add_evaluate_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one record per scenario, condition and motion")
     p.add_argument("--plot", metavar="DIR", help="write the papers' figures as PNG into DIR")
     p.add_argument("--seed", type=int, default=1, help="seed of the simulated sea")
+    p.add_argument("--campaign", type=int, metavar="N",
+                   help="instead: the robustness campaign, N random cases per vehicle (sitl/campaign.py)")
+    p.add_argument("--vehicles", default="mu_asv,touristant,otter,auv_2dof",
+                   help="with --campaign: comma-separated vehicles")
+    p.add_argument("--out", metavar="DIR", help="with --campaign: write campaign.json and pass_rate.png here")
     p.set_defaults(func=_cmd_evaluate)
 
 
 def _cmd_evaluate(args) -> int:
+    if args.campaign is not None:
+        from sitl.campaign import VEHICLES, cmd_campaign
+        vehicles = [v for v in args.vehicles.split(",") if v]
+        unknown = [v for v in vehicles if v not in VEHICLES]
+        if unknown or args.campaign < 1:
+            print(f"sitl evaluate: --campaign needs N >= 1 and vehicles among {', '.join(VEHICLES)}", file=sys.stderr)
+            return 2
+        return cmd_campaign(args.campaign, vehicles, args.json, args.out, args.seed)
     runs: dict = {}
     records = evaluate(args.seed, runs)
     if args.json:

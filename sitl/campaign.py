@@ -1,0 +1,277 @@
+"""``sitl evaluate --campaign N``: robustness of the shipped controller files over random seas,
+plant mismatch, sensor noise and loop delay, judged against issue 10's targets.
+
+Each case is one task on one vehicle in lockstep (``sitl.closed_loop``: the companion's own
+pipeline and estimator behind the SITL's sensor noise and a delayed link, on the simulated
+plant).  Tasks, from the demo's rows:
+
+  speed    0 -> cruise from rest, 60 s: overshoot <= 10 %, within 5 % in <= 30 s, steady <= 2 %
+  heading  +30 deg at cruise, 40 s: overshoot <= 10 %, within 2 deg in <= 20 s, steady <= 1 deg
+  station  hold 90 s bow into the wind: after 30 s p95 <= 0.5 m and <= 3 deg, slow-drive PWM std
+           <= 60 us
+  roll     (the AUV) 10 deg/s roll rate at 1.5 m/s, 60 s: steady <= 10 %, surge steady <= 3 %
+
+Speed and heading are judged on 3 s means (first-order wave motion is not controllable); the
+steady values are means over the last 25 %.  Random draws per case (seeded by the case
+number, so a case is the same whatever runs beside it): wind 0-12 m/s from any bearing with
+gusts (std 10 % of the wind), Hs 0-0.5 m from the wind, current 0-0.5 m/s towards any bearing,
+mass +-20 %, drag +-30 %, thrust +-15 % (the plant differs, the companion's file does not),
+GPS noise x1-x2, at least 100 ms of loop delay (3 ticks each way at 50 Hz: 120 ms).  The AUV sees no wind and waves.
+"""
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from companion.config.controller import load_controller
+from companion.config.mission import parse_mission
+from companion.config.vehicle import Vehicle, load_vehicle
+from companion.metrics import hold_metrics, step_metrics
+from companion.thruster_data import T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V
+from sitl.closed_loop import LinkImpairment, SensorNoise, run_closed_loop
+from sitl.environment import EnvironmentConfig
+
+WAVE_MEAN_S = 3.0
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    controller: str
+    cruise_m_s: float
+    tasks: tuple[str, ...]
+    sea: bool = True             # surface vehicle: wind and waves apply
+
+
+VEHICLES = {
+    "mu_asv": VehicleSpec("mu_asv_station", 1.0, ("station", "speed", "heading")),
+    "touristant": VehicleSpec("touristant_surge_heading", 2.0, ("speed", "heading")),
+    "otter": VehicleSpec("otter_surge_heading", 1.0, ("speed", "heading")),
+    "auv_2dof": VehicleSpec("auv_surge_roll", 1.5, ("speed", "roll"), sea=False),
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    vehicle: str
+    task: str
+    index: int
+    wind_m_s: float
+    wind_from_deg: float
+    wave_hs_m: float
+    current_m_s: float
+    current_to_deg: float
+    mass_scale: float
+    drag_scale: float
+    thrust_scale: float
+    gps_noise_scale: float
+    delay_ticks_each_way: int
+
+
+def draw_cases(vehicle: str, n: int, seed: int = 0, delay_s: float = 0.1) -> list[Case]:
+    spec = VEHICLES[vehicle]
+    out = []
+    for i in range(n):
+        rng = np.random.default_rng([seed, i, sum(map(ord, vehicle))])
+        task = spec.tasks[i % len(spec.tasks)]
+        wind = float(rng.uniform(0.0, 12.0)) if spec.sea else 0.0
+        hs = float(rng.uniform(0.0, 0.5)) if spec.sea else 0.0
+        rate = load_controller(spec.controller).rate_hz
+        out.append(Case(vehicle, task, i, wind, float(rng.uniform(0.0, 360.0)), hs, float(rng.uniform(0.0, 0.5)),
+                        float(rng.uniform(0.0, 360.0)), float(rng.uniform(0.8, 1.2)), float(rng.uniform(0.7, 1.3)),
+                        float(rng.uniform(0.85, 1.15)), float(rng.uniform(1.0, 2.0)),
+                        math.ceil(delay_s / 2.0 * rate - 1e-9)))   # at least delay_s in all
+    return out
+
+
+def _scaled_voltage(voltage_v: float, scale: float) -> float:
+    """The battery voltage at which a T200 gives ``scale`` times its thrust at ``voltage_v``."""
+    fwd = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_FORWARD_N)) * scale
+    return float(np.interp(fwd, T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V))
+
+
+def mismatched_plant(v: Vehicle, mass_scale: float, drag_scale: float, thrust_scale: float) -> Vehicle:
+    """The plant the case runs: heavier or lighter, more or less drag, stronger or weaker actuators."""
+    rb = replace(v.rigid_body, mass_kg=v.rigid_body.mass_kg * mass_scale,
+                 yaw_inertia_kg_m2=v.rigid_body.yaw_inertia_kg_m2 * mass_scale,
+                 roll_inertia_kg_m2=v.rigid_body.roll_inertia_kg_m2 * mass_scale)
+    damping = replace(v.damping, **{k: getattr(v.damping, k) * drag_scale for k in v.damping.__dataclass_fields__
+                                    if k != "source" and isinstance(getattr(v.damping, k), float)})
+    acts = tuple(replace(a, max_forward_n=a.max_forward_n * thrust_scale, max_reverse_n=a.max_reverse_n * thrust_scale,
+                         area_m2=a.area_m2 * thrust_scale, max_moment_n_m=a.max_moment_n_m * thrust_scale)
+                 for a in v.actuators)
+    battery = v.battery
+    if any(a.kind == "thruster" and a.curve == "t200" for a in v.actuators):
+        battery = replace(battery, voltage_v=_scaled_voltage(battery.voltage_v, thrust_scale))
+    return replace(v, rigid_body=rb, damping=damping, actuators=acts, battery=battery)
+
+
+def _mission(case: Case, spec: VehicleSpec):
+    """(mission, initial state, seconds before the judged window) for the case's task."""
+    zero = [0.0] * 8
+    if case.task == "speed":
+        steps = [{"name": "speed", "duration_s": 60, "surge_m_s": spec.cruise_m_s, "heading_deg": 0}]
+        if case.vehicle == "auv_2dof":
+            steps = [{"name": "speed", "duration_s": 60, "surge_m_s": spec.cruise_m_s, "roll_rate_deg_s": 0}]
+        return steps, zero
+    if case.task == "heading":
+        x0 = list(zero)
+        x0[4] = spec.cruise_m_s
+        return [{"name": "heading", "duration_s": 40, "surge_m_s": spec.cruise_m_s, "heading_deg": 30}], x0
+    if case.task == "roll":
+        x0 = list(zero)
+        x0[4] = spec.cruise_m_s
+        return [{"name": "roll", "duration_s": 60, "surge_m_s": spec.cruise_m_s, "roll_rate_deg_s": 10}], x0
+    return [{"name": "station", "duration_s": 90, "hold": "here", "heading_deg": case.wind_from_deg}], zero
+
+
+def moving_mean(y: np.ndarray, n: int) -> np.ndarray:
+    c = np.concatenate(([0.0], np.cumsum(y)))
+    i = np.arange(len(y))
+    lo, hi = np.maximum(0, i - n // 2), np.minimum(len(y), i + n // 2 + 1)
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def run_case(case: Case) -> dict:
+    spec = VEHICLES[case.vehicle]
+    model = load_vehicle(case.vehicle)
+    plant = mismatched_plant(model, case.mass_scale, case.drag_scale, case.thrust_scale)
+    cfg = load_controller(spec.controller)
+    steps, x0 = _mission(case, spec)
+    mission = parse_mission({"name": case.task, "steps": steps}, "campaign")
+    sea = EnvironmentConfig(wind_speed_m_s=case.wind_m_s, wind_from_deg=case.wind_from_deg,
+                            gust_std_m_s=0.1 * case.wind_m_s, wave_hs_m=case.wave_hs_m,
+                            current_speed_m_s=case.current_m_s, current_to_deg=case.current_to_deg)
+    sensors = SensorNoise(gps_noise_m=0.3 * case.gps_noise_scale, gps_velocity_noise_m_s=0.05 * case.gps_noise_scale)
+    link = LinkImpairment(delay_ticks=case.delay_ticks_each_way, seed=case.index)
+    rec = {"case": asdict(case)}
+    try:
+        tr = run_closed_loop(plant, model, cfg, mission, sea, seed=case.index, initial_state=x0, sensors=sensors,
+                             link=link)
+    except (FloatingPointError, ValueError, OverflowError) as exc:    # a diverging case is a result
+        return {**rec, "passed": False, "diverged": str(exc)}
+    if not np.all(np.isfinite(tr.state)):
+        return {**rec, "passed": False, "diverged": "the state is not finite"}
+    n = max(1, int(round(WAVE_MEAN_S * cfg.rate_hz)))
+    metrics, checks = _judge(case, spec, tr, n, model)
+    return {**rec, "metrics": metrics, "checks": checks, "passed": all(checks.values())}
+
+
+def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[dict, dict]:
+    t = tr.t - tr.t[0]
+    if case.task == "speed":
+        m = step_metrics(t, moving_mean(tr.state[:, 4], n), 0.0, spec.cruise_m_s, band_pct=5.0)
+        met = {"overshoot_pct": m.overshoot_pct, "settling_s": m.settling_time_s, "steady_pct": m.steady_error_pct}
+        return met, {"overshoot": m.overshoot_pct <= 10.0, "settling": m.settling_time_s <= 30.0,
+                     "steady": m.steady_error_pct <= 2.0}
+    if case.task == "heading":
+        h = moving_mean(np.degrees(np.unwrap(tr.state[:, 2])), n)
+        m = step_metrics(t, h, 0.0, 30.0, band_abs=2.0)
+        steady = m.steady_error_pct * 30.0 / 100.0
+        met = {"overshoot_pct": m.overshoot_pct, "settling_s": m.settling_time_s, "steady_deg": steady}
+        return met, {"overshoot": m.overshoot_pct <= 10.0, "settling": m.settling_time_s <= 20.0, "steady": steady <= 1.0}
+    if case.task == "roll":
+        tail = t >= 0.75 * t[-1]
+        p = float(np.degrees(np.mean(tr.state[tail, 7])))
+        u = float(np.mean(tr.state[tail, 4]))
+        met = {"roll_rate_deg_s": p, "surge_m_s": u}
+        return met, {"roll_rate": abs(p / 10.0 - 1.0) <= 0.10, "surge": abs(u / spec.cruise_m_s - 1.0) <= 0.03}
+    keep = t >= 30.0
+    sp = tr.setpoints[0]
+    x = tr.state[keep]
+    herr = (x[:, 2] - math.radians(case.wind_from_deg) + math.pi) % (2 * math.pi) - math.pi
+    hm = hold_metrics(x[:, 0] - sp.hold_north_m, x[:, 1] - sp.hold_east_m, herr)
+    slow = [i for i, a in enumerate(model.actuators) if a.kind == "thruster" and a.lag_s > 1.0]
+    std = float(np.max(np.std(tr.pwm[keep][:, slow], axis=0))) if slow else 0.0
+    met = {"p95_m": hm["p95_distance_m"], "p95_deg": hm["p95_heading_err_deg"], "slow_pwm_std_us": std}
+    return met, {"position": hm["p95_distance_m"] <= 0.5, "heading": hm["p95_heading_err_deg"] <= 3.0,
+                 "pwm_std": std <= 60.0}
+
+
+def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None = None) -> list[dict]:
+    cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
+    workers = workers or min(2, multiprocessing.cpu_count())
+    if workers <= 1:
+        return [run_case(c) for c in cases]
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        return pool.map(run_case, cases, chunksize=4)
+
+
+def summary(records: list[dict]) -> dict:
+    out: dict = {}
+    for r in records:
+        c = r["case"]
+        s = out.setdefault(c["vehicle"], {"cases": 0, "passed": 0, "by_task": {}})
+        s["cases"] += 1
+        s["passed"] += r["passed"]
+        t = s["by_task"].setdefault(c["task"], {"cases": 0, "passed": 0, "failed_checks": {}})
+        t["cases"] += 1
+        t["passed"] += r["passed"]
+        for k, ok in r.get("checks", {"diverged": False}).items():
+            if not ok:
+                t["failed_checks"][k] = t["failed_checks"].get(k, 0) + 1
+    for s in out.values():
+        s["pass_rate"] = s["passed"] / s["cases"]
+    return out
+
+
+def text_summary(summ: dict, wall_s: float) -> str:
+    lines = [f"{'vehicle':<12}{'task':<9}{'cases':>6}{'passed':>8}{'rate':>7}  failed checks"]
+    for v, s in summ.items():
+        for task, t in s["by_task"].items():
+            fails = ", ".join(f"{k} {n}" for k, n in sorted(t["failed_checks"].items())) or "-"
+            lines.append(f"{v:<12}{task:<9}{t['cases']:>6}{t['passed']:>8}{100 * t['passed'] / t['cases']:>6.0f}%  {fails}")
+        lines.append(f"{v:<12}{'all':<9}{s['cases']:>6}{s['passed']:>8}{100 * s['pass_rate']:>6.0f}%"
+                     f"  {'meets' if s['pass_rate'] >= 0.95 else 'BELOW'} the 95 % goal")
+    lines.append(f"wall time {wall_s:.0f} s")
+    return "\n".join(lines)
+
+
+def plot_pass_rate(records: list[dict], path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    edges = np.arange(0.0, 12.01, 2.0)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for v in sorted({r["case"]["vehicle"] for r in records}):
+        rs = [r for r in records if r["case"]["vehicle"] == v]
+        w = np.array([r["case"]["wind_m_s"] for r in rs])
+        ok = np.array([r["passed"] for r in rs], float)
+        idx = np.clip(np.digitize(w, edges) - 1, 0, len(edges) - 2)
+        rate = [ok[idx == i].mean() * 100 if np.any(idx == i) else np.nan for i in range(len(edges) - 1)]
+        ax.plot(0.5 * (edges[:-1] + edges[1:]), rate, "o-", label=v)
+    ax.axhline(95.0, color="k", ls=":", lw=0.8)
+    ax.set_xlabel("wind speed (m/s)")
+    ax.set_ylabel("cases passed (%)")
+    ax.set_ylim(0, 105)
+    ax.legend(fontsize=8)
+    ax.set_title("robustness campaign: pass rate against wind speed")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None, seed: int = 0) -> int:
+    t0 = time.monotonic()
+    records = run_campaign(vehicles, n, seed)
+    wall = time.monotonic() - t0
+    summ = summary(records)
+    strict = json.loads(json.dumps(records, default=float).replace("Infinity", "null").replace("NaN", "null"))
+    if as_json:
+        print(json.dumps({"summary": summ, "wall_s": round(wall, 1), "records": strict}, indent=1))
+    else:
+        print(text_summary(summ, wall))
+    if out_dir:
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "campaign.json").write_text(json.dumps({"summary": summ, "wall_s": wall, "records": strict}, indent=1))
+        p = plot_pass_rate(records, d / "pass_rate.png")
+        if not as_json:
+            print(f"wrote {d / 'campaign.json'}, {p}")
+    return 0

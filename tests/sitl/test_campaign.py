@@ -1,0 +1,58 @@
+"""The robustness campaign: seeded cases, a plant that differs from the companion's file, the
+same records whatever the number of workers, strict JSON and the pass-rate plot."""
+import json
+
+import pytest
+
+from companion.config.vehicle import load_vehicle
+from sitl.campaign import draw_cases, mismatched_plant, run_campaign, run_case, summary
+from sitl.cli import main
+
+
+def test_cases_are_seeded_per_case_and_span_the_ranges():
+    a, b = draw_cases("mu_asv", 60, seed=3), draw_cases("mu_asv", 60, seed=3)
+    assert a == b and draw_cases("mu_asv", 10, seed=3) == a[:10]      # case i does not depend on N
+    assert {c.task for c in a} == {"station", "speed", "heading"}
+    assert 0.0 <= min(c.wind_m_s for c in a) < 2.0 and 10.0 < max(c.wind_m_s for c in a) <= 12.0
+    assert max(c.wave_hs_m for c in a) <= 0.5 and max(c.current_m_s for c in a) <= 0.5
+    assert all(0.8 <= c.mass_scale <= 1.2 and 0.7 <= c.drag_scale <= 1.3 and 0.85 <= c.thrust_scale <= 1.15
+               for c in a)
+    assert {c.delay_ticks_each_way for c in a} == {3}     # 100 ms of loop delay at 50 Hz, split both ways
+    assert all(c.wind_m_s == 0.0 and c.wave_hs_m == 0.0 for c in draw_cases("auv_2dof", 10))
+
+
+def test_the_plant_differs_from_the_file():
+    v = load_vehicle("mu_asv")
+    p = mismatched_plant(v, 1.2, 0.7, 1.15)
+    assert p.rigid_body.mass_kg == pytest.approx(54.0)
+    assert p.damping.x_abs_u_u_kg_m == pytest.approx(-28.0)
+    assert p.battery.voltage_v > v.battery.voltage_v        # a stronger T200 runs on more volts
+    o = mismatched_plant(load_vehicle("otter"), 1.0, 1.0, 0.85)
+    assert o.actuators[0].max_forward_n == pytest.approx(0.85 * 48.0)
+
+
+def test_a_calm_nominal_case_passes_and_reports_its_numbers():
+    c = draw_cases("otter", 2)[0]
+    from dataclasses import replace
+    calm = replace(c, wind_m_s=0.0, wave_hs_m=0.0, current_m_s=0.0, mass_scale=1.0, drag_scale=1.0, thrust_scale=1.0)
+    r = run_case(calm)
+    assert r["passed"], r
+    assert r["metrics"]["overshoot_pct"] <= 10.0 and r["metrics"]["settling_s"] <= 30.0
+
+
+def test_same_records_on_one_or_two_workers_and_strict_json(tmp_path, capsys):
+    one = run_campaign(["otter"], 4, seed=5, workers=1)
+    two = run_campaign(["otter"], 4, seed=5, workers=2)
+    assert json.dumps(one, default=float) == json.dumps(two, default=float)
+    s = summary(one)
+    assert s["otter"]["cases"] == 4 and 0.0 <= s["otter"]["pass_rate"] <= 1.0
+    assert main(["evaluate", "--campaign", "2", "--vehicles", "otter", "--json", "--out", str(tmp_path)]) == 0
+    doc = json.loads(capsys.readouterr().out)       # strict: no Infinity or NaN
+    assert doc["summary"]["otter"]["cases"] == 2 and len(doc["records"]) == 2
+    assert (tmp_path / "pass_rate.png").stat().st_size > 5_000
+    assert json.loads((tmp_path / "campaign.json").read_text())["summary"] == doc["summary"]
+
+
+def test_campaign_refuses_an_unknown_vehicle(capsys):
+    assert main(["evaluate", "--campaign", "3", "--vehicles", "boaty"]) == 2
+    assert "vehicles among" in capsys.readouterr().err
