@@ -122,6 +122,9 @@ def _cmd_run(args) -> int:
         app.disarm()
     link.close()
     print(json.dumps({"stop": app.stop_reason, **stats}))
+    if app.runaway:
+        print(f"companion: aborted: {app.runaway}", file=sys.stderr)
+        return EXIT_ABORTED
     return 0
 
 

@@ -161,6 +161,10 @@ class Pipeline:
                                                          self.thrust_state, dt)
         return res.pwm_us
 
+    def turn_into_weather(self, step_index: int, heading_rad: float) -> None:
+        """Hold this heading instead of the step's while the step lasts (the monitor's into_wind)."""
+        self.heading_override = (step_index, heading_rad)
+
     def neutral(self) -> tuple[float, ...]:
         return self.allocator.neutral()
 
@@ -169,6 +173,7 @@ class Pipeline:
         self.internal = ControlInternal()
 
     def reset(self) -> None:
+        self.heading_override: tuple[int, float] | None = None   # (step index, heading): monitor's into_wind
         self.progress = MissionProgress()
         self.internal = ControlInternal()
         self.thrust_state = self.allocator.initial_state() if isinstance(self.allocator, ForceAllocator) else None
@@ -177,6 +182,12 @@ class Pipeline:
         """One tick: returns (set-point, PWM per actuator, diagnostics for the log)."""
         sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, self.cfg.guidance.lookahead_m,
                                              self.cfg.guidance.acceptance_radius_m)
+        if self.heading_override is not None:
+            step, heading = self.heading_override
+            if step == sp.step_index and sp.hold_north_m is not None:
+                sp = replace(sp, heading_rad=heading)
+            elif step != sp.step_index:
+                self.heading_override = None
         cmd, self.internal, diag = control(self.cfg.profile, self.model, self.cfg, nav, sp, self.internal, dt)
         if cmd.kind == "neutral":
             if self.thrust_state is not None:

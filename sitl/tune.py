@@ -178,7 +178,8 @@ def controller_yaml(result: TuneResult, scenario: DpsScenario, seed: int, popula
             f"  Objectives: rms distance {f[0]:.3f} m, rms heading {f[1]:.2f} deg, chatter {f[2]:.2f} us/tick"
             + (f"; {'; '.join(claims)}" if claims else "") + ".\n"
             f"  Runs on the identified first-order vehicle (mu_asv_identified).\n"
-            f"station:\n  law: seed002\n  seed002: {{{gains}}}\n")
+            f"station:\n  law: seed002\n  seed002: {{{gains}}}\n"
+            "safety: {on_cannot_hold: warn}   # the paper's law, for comparison: warned about, not stopped\n")
 
 
 def plot_front(result: TuneResult, path: Path) -> None:

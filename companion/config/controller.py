@@ -116,6 +116,23 @@ class SafetyLimits:
     overrun_periods: float = number(1.0, 100.0, default=3.0)
     geofence_radius_m: float = number(0.0, 1e6, default=0.0, doc="circle about home; 0 = none")
     resume_holdoff_s: float = number(0.0, 600.0, default=2.0)
+    # the loops' own runaways and a sea that cannot be held (companion/monitor.py)
+    spin_yaw_rate_deg_s: float = number(0.0, 720.0, default=0.0,
+                                        doc="1 s mean yaw rate above this for spin_time_s is a fault; "
+                                            "0 = three times heading.max_yaw_rate_deg_s (at most 180)")
+    spin_time_s: float = number(0.1, 60.0, default=1.0)
+    overspeed_margin_m_s: float = number(0.05, 20.0, default=0.5,
+                                         doc="2 s mean surge above the set-point by this (and by half the "
+                                             "set-point) for overspeed_time_s is a fault")
+    overspeed_time_s: float = number(0.1, 60.0, default=2.0)
+    cannot_hold_m: float = number(0.1, 1000.0, default=5.0, doc="station keeping: error that may not keep growing")
+    cannot_hold_heading_deg: float = number(1.0, 180.0, default=20.0)
+    cannot_hold_s: float = number(0.5, 600.0, default=5.0,
+                                  doc="an error above its threshold still growing this long with the actuators "
+                                      "limited: the boat cannot hold")
+    on_cannot_hold: str = choice(("warn", "into_wind", "stop"), default="stop",
+                                 doc="warn: STATUSTEXT only; into_wind: station keeping turns its bow to the hold "
+                                     "point (into the weather); stop: a fault, the run ends")
 
 
 @dataclass(frozen=True, kw_only=True)

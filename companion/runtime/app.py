@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from pymavlink import mavutil
 
-from companion import firmware, manual, safety
+from companion import firmware, manual, monitor, safety
 from companion.config.controller import Controller
 from companion.config.mission import Mission
 from companion.estimation import AttitudeObservation, EstimatorParams, GpsObservation, NavEstimate, update
@@ -104,6 +104,10 @@ class Companion:
         self.params: dict[str, float] = {}
         self.backend = None
         self.safety_state = safety.SafetyState()
+        self.monitor_params = monitor.MonitorParams.from_controller(controller)
+        self.monitor_state = monitor.MonitorState()
+        self._monitor_faults: tuple[str, ...] = ()
+        self.runaway: str | None = None    # a runaway fault ends the run non-zero
         self.stats = LoopStats(self.period_s / max(1e-9, getattr(clock, 'speedup', 1.0)))  # wall period
         self.running = True
         self.stop_reason = ""
@@ -682,7 +686,22 @@ class Companion:
         if self._overrun_fault:
             faults.append(f"tick overrun longer than {self.overrun_periods:g} periods")
             self._overrun_fault = False
-        return tuple(faults)
+        return tuple(faults) + self._monitor_faults
+
+    def _watch_control(self, now: float, sp) -> None:
+        """The monitor's verdict on this tick's control: faults act on the next tick."""
+        error, bearing = monitor.errors(self.nav, sp)
+        limited = any(v != 0 for v in self.pipeline.internal.limits.values())
+        self.monitor_state, verdict = monitor.watch(
+            self.monitor_state, self.monitor_params, now, self.nav.yaw_rate_rad_s, self.nav.surge_m_s,
+            sp.surge_m_s if sp is not None else None, error, limited, bearing)
+        if verdict.warning:
+            self._announce(verdict.warning)
+        if verdict.heading_override_rad is not None and sp is not None:
+            self.pipeline.turn_into_weather(sp.step_index, verdict.heading_override_rad)
+        self._monitor_faults = verdict.faults
+        if verdict.faults and self.runaway is None:
+            self.runaway = "; ".join(verdict.faults)
 
     def tick(self) -> bool:
         """One control period; False when the mission is over."""
@@ -718,6 +737,7 @@ class Companion:
                 if self.pipeline.progress.done:
                     return False
                 pwm = self._slew(pwm)
+                self._watch_control(now, sp)
             else:
                 pwm = self.pipeline.manual(manual.command(self.joystick_cfg, self._stick_state), self.nav,
                                            self.period_s)
@@ -751,7 +771,7 @@ class Companion:
                 if not alive:
                     self.stop_reason = "mission complete"
                     break
-                if self.abort_on_fault and self.safety_state.state == "released":
+                if (self.abort_on_fault or self.runaway) and self.safety_state.state == "released":
                     self.stop_reason = "aborted: " + "; ".join(self.safety_state.reasons)
                     break
                 if max_duration_s is not None and now - start > max_duration_s:

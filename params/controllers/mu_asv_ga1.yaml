@@ -8,3 +8,4 @@ source: >
 station:
   law: seed002
   seed002: {k1: 1.13e-3, alpha1_mm_s: 5.49e-1, s11_s: 6.81e-2, s12_s2: 5.74e-4, k2: 20.59, alpha2_rad_s: 2.15e-2, s21_per_s: 26.24}
+safety: {on_cannot_hold: warn}   # the paper's law, for comparison: warned about, not stopped

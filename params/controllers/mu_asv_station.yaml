@@ -33,3 +33,4 @@ station:
   actuator_time_constant_s: 2.0
   thruster_dead_zone: 0.01
   lateral_weight: 0.05
+safety: {on_cannot_hold: into_wind}

@@ -9,3 +9,4 @@ source: >
 station:
   law: seed002
   seed002: {k1: 0.000334521, alpha1_mm_s: 0.0007647, s11_s: 1.45756, s12_s2: 0.00216698, k2: 1.02814, alpha2_rad_s: 0.781803, s21_per_s: 1.76804}
+safety: {on_cannot_hold: warn}   # the paper's law, for comparison: warned about, not stopped
