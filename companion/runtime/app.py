@@ -39,7 +39,7 @@ MSG_IDS = {"ATTITUDE": 30, "GPS_RAW_INT": 24, "GLOBAL_POSITION_INT": 33, "SYS_ST
 PARAM_ASKS = 4              # PARAM_REQUEST_READs per name before a silent name counts as absent
 PARAM_BATCH = 10            # reads in flight at once (ArduPilot queues only a few)
 ACK_TIMEOUT_S = 0.5         # wall seconds for one COMMAND_ACK
-ACK_TRIES = 3
+ACK_TRIES = 5              # a lossy radio loses some commands or their ACKs
 NAV_READY_TIMEOUT_S = 120.0  # vehicle seconds: real Rover's EKF takes ~20-40 s after boot to use GPS
 
 
@@ -292,6 +292,7 @@ class Companion:
         loop follows it (or refuses with the fix, see ``firmware.decide_loop_rate``)."""
         mav, tgt = self.link.mav, self.link.target_system
         accepted_att: float | None = None
+        att_unanswered = False
         for hz in firmware.rate_candidates_hz(self.rate_hz):
             result = self._interval_command("ATTITUDE", hz)
             self.stream_results["ATTITUDE"] = (hz, -1 if result is None else result)
@@ -301,7 +302,8 @@ class Companion:
             denied = [t for t in self.statustexts[-4:] if "too fast" in t or "SCHED_LOOP_RATE" in t]
             log.warning("ATTITUDE at %g Hz: %s%s", hz, "no COMMAND_ACK" if result is None else f"MAV_RESULT {result}",
                         f" ({' '.join(denied)})" if denied else "")
-            if result is None or result not in (mavutil.mavlink.MAV_RESULT_DENIED,):
+            att_unanswered = result is None
+            if result != mavutil.mavlink.MAV_RESULT_DENIED:
                 break  # no answer, or not a rate problem: slower will not help
         for name, hz in STREAMS_HZ.items():
             result = self._interval_command(name, hz)
@@ -316,6 +318,10 @@ class Companion:
                                (mavutil.mavlink.MAV_DATA_STREAM_POSITION, 10),
                                (mavutil.mavlink.MAV_DATA_STREAM_RC_CHANNELS, 10)):
                 self.link.send(mav.request_data_stream_encode(tgt, 1, stream, int(hz), 1))
+            return
+        if att_unanswered:  # every try or its ACK lost: keep the rate; the served rate is measured below
+            log.warning("ATTITUDE at %g Hz: no COMMAND_ACK after %d tries; keeping the loop rate", self.rate_hz,
+                        ACK_TRIES)
             return
         decision = firmware.decide_loop_rate(self.rate_hz, accepted_att, self.rate_explicit)
         if decision.outcome is firmware.RateOutcome.REFUSED:
@@ -402,7 +408,7 @@ class Companion:
             self._arm()
 
     def _bind_outputs(self) -> None:
-        specs = [firmware.ActuatorSpec(a.name, a.servo_function, getattr(a, "servo_channel", 0))
+        specs = [firmware.ActuatorSpec(a.name, a.servo_function, a.servo_channel)
                  for a in self.vehicle.actuators]
         functions = {n: int(self.params[f"SERVO{n}_FUNCTION"]) for n in range(1, firmware.SERVO_CHANNELS_READ + 1)
                      if f"SERVO{n}_FUNCTION" in self.params}

@@ -10,8 +10,10 @@ from __future__ import annotations
 import re
 import signal
 import socket
+import struct
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -51,7 +53,7 @@ class Firmware:
         self.log = open(tmp_path / f"firmware{instance}.log", "w")
         self.proc = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "rover", "-I", str(instance), "--speedup",
                                       str(speedup), "--workdir", str(tmp_path / f"fw{instance}")],
-                                     stdout=self.log, stderr=subprocess.STDOUT)
+                                     stdout=self.log, stderr=subprocess.STDOUT, env=gcs_env(tmp_path))
         deadline = time.monotonic() + 15
         while time.monotonic() < deadline:  # listening, without connecting (that would start the boot)
             out = subprocess.run(["ss", "-ltn", f"sport = :{self.serial0}"], capture_output=True, text=True).stdout
@@ -187,3 +189,86 @@ def test_companion_drives_the_real_motorboat_and_leaves_it_neutral(tmp_path):
           f"(servo samples every {1 / 25:.2f} s), peak speed {v_max:.2f} m/s")
     assert after_exit_s <= 0.5
     assert servo[-1][0] > exit_fw_s + 3.5 and servo[-1][1:] == (NEUTRAL_US, NEUTRAL_US)
+
+
+class RadioSender:
+    """The firmware's simulated RC receiver (UDP 5501+10N, sixteen little-endian PWMs) held at
+    given sticks, 50 Hz of wall time, so a released channel visibly returns to *this* value."""
+    SITL_DEFAULT = [1500, 1500, 1500, 1500, 1800, 1000, 1000, 1800] + [1500] * 8  # ch8 1800: MODE6 MANUAL
+
+    def __init__(self, instance: int, **channels: int):
+        self.values = list(self.SITL_DEFAULT)
+        for name, v in channels.items():
+            self.values[int(name[2:]) - 1] = v
+        self.addr = ("127.0.0.1", 5501 + 10 * instance)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.stop_event = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
+        while not self.stop_event.wait(0.02):
+            self.sock.sendto(struct.pack("<16H", *self.values), self.addr)
+
+    def close(self):
+        self.stop_event.set()
+        self.thread.join(1.0)
+        self.sock.close()
+
+
+def test_release_hands_steering_back_to_the_radio_at_once(tmp_path):
+    """The release (not RC_OVERRIDE_TIME, 3 s) ends the override: with the radio's steering
+    moved to 1650 us while the companion drives (it is centred for arming: Rover refuses to arm
+    with "Roll (RC1) is not neutral"), SERVO1 leaves the companion's neutral for the radio's
+    value right at the exit."""
+    mission = tmp_path / "m.yaml"
+    mission.write_text("name: m\nsteps:\n  - {duration_s: 120, surge_m_s: 1.0, heading_deg: here}\n")
+    with Firmware(tmp_path, instance=7) as fw:
+        radio = RadioSender(7)
+        proc = subprocess.Popen(_companion(fw, tmp_path, "--arm", "--mission", str(mission)),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
+        try:
+            obs = fw.observer()
+            obs.mav.command_long_send(1, 1, 511, 0, 36, 40_000, 0, 0, 0, 0, 0)  # SERVO_OUTPUT_RAW 25 Hz
+            servo: list[tuple[float, int, int]] = []
+            fw_s = 0.0
+            term_fw_s = exit_fw_s = None
+            deadline = time.monotonic() + 50
+            while time.monotonic() < deadline:
+                m = obs.recv_match(type="SERVO_OUTPUT_RAW", blocking=True, timeout=0.1)
+                if m is not None:
+                    fw_s = max(fw_s, m.time_usec / 1e6)
+                    servo.append((m.time_usec / 1e6, m.servo1_raw, m.servo3_raw))
+                if term_fw_s is None and proc.poll() is not None:
+                    pytest.fail(f"the companion stopped by itself: {proc.communicate()[1][-3000:]}")
+                driving = [t for t, _, s3 in servo if s3 > NEUTRAL_US + 5]
+                if driving and radio.values[0] != 1650:
+                    radio.values[0] = 1650   # hidden behind the companion's override until released
+                if term_fw_s is None and driving and fw_s - driving[0] > 2.0:
+                    proc.send_signal(signal.SIGTERM)
+                    term_fw_s = fw_s
+                if term_fw_s is not None and exit_fw_s is None and proc.poll() is not None:
+                    exit_fw_s = fw_s
+                if exit_fw_s is not None and fw_s > exit_fw_s + 4.0:
+                    break
+            out, err = proc.communicate(timeout=15)
+            obs.close()
+        finally:
+            radio.close()
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert proc.returncode == 0 and '"stop": "signal SIGTERM"' in out, err[-3000:]
+    assert exit_fw_s is not None
+    # the companion's neutral phase: SERVO1 at trim after the SIGTERM
+    neutral = [t for t, s1, _ in servo if t > term_fw_s and s1 == NEUTRAL_US]
+    assert neutral, "no neutral phase seen"
+    radio_back_s = min(t for t, s1, _ in servo if t > neutral[0] and s1 >= 1600)
+    print(f"firmware: steering back to the radio {radio_back_s - exit_fw_s:+.3f} s from the companion's exit, "
+          f"{radio_back_s - term_fw_s:.3f} s after SIGTERM")
+    assert radio_back_s - exit_fw_s <= 0.5          # released at the exit, not ...
+    assert radio_back_s - neutral[0] < 2.0          # ... by RC_OVERRIDE_TIME (3 s) lapsing
+    # from then on the radio's steering, and the throttle (slewed down by Rover's MOT_SLEWRATE) neutral
+    late = [(round(t - exit_fw_s, 2), s1, s3) for t, s1, s3 in servo if t > exit_fw_s + 0.5]
+    assert late and late[-1][0] > 3.5
+    assert all(s1 >= 1600 and s3 == NEUTRAL_US for _, s1, s3 in late), late[:40]
