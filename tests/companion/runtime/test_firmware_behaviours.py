@@ -14,6 +14,7 @@ from tests.sitl.sitl_process import SitlProcess, gcs_env
 pytestmark = pytest.mark.integration
 COMPANION = [sys.executable, "-m", "companion.cli", "run"]
 SPEEDUP = 10.0
+OVERRIDE_1S = ("--param", "RC_OVERRIDE_TIME=1")  # what the companion requires (it refuses longer)
 
 
 def _controller(tmp_path):
@@ -41,7 +42,7 @@ def _run(port, tmp_path, *extra, timeout=90):
 
 @pytest.mark.parametrize("version,name", [("4.6", "SYSID_MYGCS"), ("4.7", "MAV_GCS_SYSID")])
 def test_gcs_sysid_read_under_the_name_the_firmware_has(tmp_path, version, name):
-    with SitlProcess("--firmware-version", version, "--param", f"{name}=200", vehicle="motorboat",
+    with SitlProcess("--firmware-version", version, "--param", f"{name}=200", *OVERRIDE_1S, vehicle="motorboat",
                      speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",)) as s:
         r = _run(s.tcp_port, tmp_path)
     assert r.returncode == 3, r.stderr
@@ -51,7 +52,7 @@ def test_gcs_sysid_read_under_the_name_the_firmware_has(tmp_path, version, name)
 
 
 def test_output_mismatch_names_the_parameter_to_set(tmp_path):
-    with SitlProcess("--firmware-version", "4.7", "--param", "SERVO1_FUNCTION=0", vehicle="motorboat",
+    with SitlProcess("--firmware-version", "4.7", "--param", "SERVO1_FUNCTION=0", *OVERRIDE_1S, vehicle="motorboat",
                      speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",)) as s:
         r = _run(s.tcp_port, tmp_path)
     assert r.returncode == 3
@@ -60,7 +61,7 @@ def test_output_mismatch_names_the_parameter_to_set(tmp_path):
 
 
 def test_explicit_rate_the_firmware_denies_is_refused_with_the_fix(tmp_path):
-    with SitlProcess("--firmware-version", "4.7", vehicle="motorboat", speedup=SPEEDUP,
+    with SitlProcess("--firmware-version", "4.7", *OVERRIDE_1S, vehicle="motorboat", speedup=SPEEDUP,
                      endpoints=("tcpin:127.0.0.1:0",)) as s:
         r = _run(s.tcp_port, tmp_path, "--rate", "50")
     assert r.returncode == 3
@@ -69,7 +70,7 @@ def test_explicit_rate_the_firmware_denies_is_refused_with_the_fix(tmp_path):
 
 
 def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral(tmp_path):
-    with SitlProcess("--firmware-version", "4.7", vehicle="motorboat", speedup=SPEEDUP,
+    with SitlProcess("--firmware-version", "4.7", *OVERRIDE_1S, vehicle="motorboat", speedup=SPEEDUP,
                      endpoints=("tcpin:127.0.0.1:0",)) as s:
         watcher = mavutil.mavlink_connection(f"tcp:127.0.0.1:{s.tcp_port}", source_system=250)
         watcher.wait_heartbeat(timeout=5)
@@ -103,7 +104,7 @@ def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral
     assert float(re.search(r"navigation ready after ([\d.]+) s", err).group(1)) > 5.0   # it did wait
     first_drive_s = min(ts for ts, s1, s3 in servo if s3 != 1500)
     assert first_drive_s >= 35.0   # not before the 4.7 profile's EKF uses GPS (35 s after the first fix)
-    rows = (tmp_path / "log" / "companion.csv").read_text().splitlines()
+    rows = (tmp_path / "log" / "latest" / "companion.csv").read_text().splitlines()
     t = [float(r.split(",")[0]) for r in rows[1:]]
     periods = sorted(b - a for a, b in zip(t, t[1:]))
     assert periods[len(periods) // 2] == pytest.approx(0.025, abs=0.002)   # the loop runs at 40 Hz

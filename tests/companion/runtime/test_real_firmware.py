@@ -2,8 +2,9 @@
 
 Skipped with the reason when that folder is absent (a user's fresh clone); CI has it.  Each
 test starts its own firmware instance (-I 5..9, TCP 5760+10N) in a temporary working folder
-and stops it by its PID.  RC_OVERRIDE_TIME is left at its default (3 s): the companion's
-release, not the timeout, is what must bring the outputs back to neutral.
+and stops it by its PID.  The companion runs with ``--set-override-timeout``: it sets the
+firmware's RC_OVERRIDE_TIME from its default 3 s to 1 s (and reads the echo), as the companion
+requires; the release, not that timeout, is what must bring the outputs back.
 """
 from __future__ import annotations
 
@@ -108,7 +109,7 @@ def _controller(tmp_path):
 def _companion(fw: Firmware, tmp_path: Path, *extra: str) -> list[str]:
     return [*COMPANION, "--connect", f"tcp:127.0.0.1:{fw.serial0}", "--vehicle", "motorboat",
             "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup", str(SPEEDUP),
-            "--log-level", "info", *extra]
+            "--set-override-timeout", "--log-level", "info", *extra]
 
 
 def test_explicit_rate_denied_by_the_real_firmware_is_refused_with_the_fix(tmp_path):
@@ -158,7 +159,7 @@ def test_companion_drives_the_real_motorboat_and_leaves_it_neutral(tmp_path):
                     term_fw_s = fw_s
                 if term_fw_s is not None and exit_fw_s is None and proc.poll() is not None:
                     exit_fw_s = fw_s
-                if exit_fw_s is not None and fw_s > exit_fw_s + 4.0:  # past RC_OVERRIDE_TIME (3 s)
+                if exit_fw_s is not None and fw_s > exit_fw_s + 4.0:  # well past RC_OVERRIDE_TIME (1 s)
                     break
             out, err = proc.communicate(timeout=15)
             obs.close()
@@ -217,7 +218,7 @@ class RadioSender:
 
 
 def test_release_hands_steering_back_to_the_radio_at_once(tmp_path):
-    """The release (not RC_OVERRIDE_TIME, 3 s) ends the override: with the radio's steering
+    """The release (not RC_OVERRIDE_TIME, set to 1 s) ends the override: with the radio's steering
     moved to 1650 us while the companion drives (it is centred for arming: Rover refuses to arm
     with "Roll (RC1) is not neutral"), SERVO1 leaves the companion's neutral for the radio's
     value right at the exit."""
@@ -267,7 +268,8 @@ def test_release_hands_steering_back_to_the_radio_at_once(tmp_path):
     print(f"firmware: steering back to the radio {radio_back_s - exit_fw_s:+.3f} s from the companion's exit, "
           f"{radio_back_s - term_fw_s:.3f} s after SIGTERM")
     assert radio_back_s - exit_fw_s <= 0.5          # released at the exit, not ...
-    assert radio_back_s - neutral[0] < 2.0          # ... by RC_OVERRIDE_TIME (3 s) lapsing
+    # ... by RC_OVERRIDE_TIME (1 s) lapsing after the last neutral frame (the neutral phase is 0.3 s)
+    assert radio_back_s - neutral[0] < 0.9
     # from then on the radio's steering, and the throttle (slewed down by Rover's MOT_SLEWRATE) neutral
     late = [(round(t - exit_fw_s, 2), s1, s3) for t, s1, s3 in servo if t > exit_fw_s + 0.5]
     assert late and late[-1][0] > 3.5
