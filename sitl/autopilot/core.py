@@ -125,6 +125,8 @@ class Autopilot:
         gps = self.sensors.gps
         if gps is None or gps.fix_type < 3:
             fails.append("PreArm: GPS 1: Bad fix")
+        elif not self.ekf_uses_gps:  # real Rover until "EKF3 IMU0 is using GPS" (measured on master)
+            fails.append("PreArm: AHRS: not using configured AHRS type")
         if self.rc.last_input_s is None or self.now_s - self.rc.last_input_s > RADIO_LOSS_S:
             fails.append("PreArm: RC not found")
         volt = self.battery_voltage()

@@ -70,10 +70,14 @@ def test_ekf_uses_gps_late_and_says_so():
     flags = {m.flags for m in link.take("EKF_STATUS_REPORT")}
     assert flags == {0xA7}
     assert not ap.ekf_uses_gps
+    link.take("STATUSTEXT")
+    assert gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mavlink.MAV_RESULT_FAILED
+    assert "PreArm: AHRS: not using configured AHRS type" in [m.text for m in link.take("STATUSTEXT")]
     run(ap, 10.0)
     assert ap.ekf_uses_gps
     assert link.take("EKF_STATUS_REPORT")[-1].flags == 0x33F
     assert "EKF3 IMU0 is using GPS" in [m.text for m in link.take("STATUSTEXT")]
+    assert gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == mavlink.MAV_RESULT_ACCEPTED
     ap2, link2, gcs2 = _make(firmware="bundled")
     run(ap2, 0.5)
     assert ap2.ekf_uses_gps  # the bundled profile fuses the first fix at once
