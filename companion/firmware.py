@@ -227,6 +227,25 @@ def decide_loop_rate(wanted_hz: float, accepted_hz: float | None, explicit: bool
                         f"at {accepted_hz:g} Hz ({fix} for {wanted_hz:g} Hz)")
 
 
+SERVED_FRACTION = 0.7  # below this share of the loop rate, what arrives is not what was accepted
+
+
+def decide_served_rate(loop_hz: float, served_hz: float, explicit: bool) -> RateDecision:
+    """Accepted is not served: a slow radio (SERIALn_BAUD) or a busy autopilot can deliver less.
+    Then the loop runs at the fastest ladder rate that does arrive, or an explicit ``--rate``
+    is refused, since a loop faster than its attitude only repeats stale samples."""
+    if served_hz >= SERVED_FRACTION * loop_hz:
+        return RateDecision(RateOutcome.AS_WANTED, loop_hz, f"ATTITUDE served at {served_hz:.1f} Hz")
+    rung = max((r for r in RATE_LADDER_HZ if r <= 1.1 * served_hz), default=0.0)
+    why = (f"ATTITUDE accepted at {loop_hz:g} Hz but served at {served_hz:.1f} Hz (the link's baud rate, "
+           f"SERIALn_BAUD, or other streams may be too much for it)")
+    if rung < MIN_LOOP_HZ:
+        return RateDecision(RateOutcome.REFUSED, 0.0, f"{why}: fewer than {MIN_LOOP_HZ:g} Hz to control on")
+    if explicit:
+        return RateDecision(RateOutcome.REFUSED, 0.0, f"{why}: run with --rate {rung:g}")
+    return RateDecision(RateOutcome.FOLLOWED, rung, f"{why}: the control loop runs at {rung:g} Hz")
+
+
 # ----- EKF and GPS -------------------------------------------------------------------------------
 class EkfFlags(enum.IntFlag):
     """EKF_STATUS_REPORT.flags (MAVLink ESTIMATOR_STATUS_FLAGS)."""

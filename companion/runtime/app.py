@@ -337,6 +337,22 @@ class Companion:
         self.period_s = 1.0 / hz
         self.stats = LoopStats(self.period_s / max(1e-9, getattr(self.clock, 'speedup', 1.0)))
 
+    def _follow_served_rate(self) -> None:
+        """What arrives, measured on the autopilot's clock (twice when short, so one slow second at
+        boot does not count); the loop follows it down the ladder, or refuses an explicit --rate."""
+        served = self._measure_attitude_rate()
+        if served < firmware.SERVED_FRACTION * self.rate_hz:
+            served = max(served, self._measure_attitude_rate(2.0))
+        self.attitude_served_hz = served
+        log.info("ATTITUDE served at %.1f Hz (loop %g Hz)", served, self.rate_hz)
+        decision = firmware.decide_served_rate(self.rate_hz, served, self.rate_explicit)
+        if decision.outcome is firmware.RateOutcome.REFUSED:
+            raise StartupError(decision.message)
+        if decision.outcome is firmware.RateOutcome.FOLLOWED:
+            log.warning("%s", decision.message)
+            self._interval_command("ATTITUDE", decision.loop_hz)  # evenly paced at the rate we run
+            self._set_rate(decision.loop_hz)
+
     def _measure_attitude_rate(self, span_s: float = 1.0) -> float:
         """ATTITUDE per second of the autopilot's own time (time_boot_ms, so TCP bursts and a
         sped-up SITL do not count) over ``span_s``: what is served, not what was accepted."""
@@ -401,9 +417,7 @@ class Companion:
                    "attitude and GPS telemetry")
         if self.frame == "boat":
             self._wait_nav_ready()
-        self.attitude_served_hz = self._measure_attitude_rate()
-        log.log(logging.WARNING if self.attitude_served_hz < 0.8 * self.rate_hz else logging.INFO,
-                "ATTITUDE served at %.1f Hz (loop %g Hz)", self.attitude_served_hz, self.rate_hz)
+        self._follow_served_rate()
         if self.arm:
             self._arm()
 

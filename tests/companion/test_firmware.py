@@ -2,7 +2,7 @@
 import pytest
 
 from companion.firmware import (ActuatorSpec, NavReadiness, OutputPath, RateOutcome, bind_outputs, decide_loop_rate,
-                                ekf_uses_gps, missing_params_message, not_ready_reasons, rate_candidates_hz,
+                                decide_served_rate, ekf_uses_gps, missing_params_message, not_ready_reasons, rate_candidates_hz,
                                 resolve_gcs_sysid)
 
 RUDDER, THROTTLE = ActuatorSpec("rudder", 26), ActuatorSpec("throttle", 70)
@@ -85,6 +85,16 @@ def test_rate_ladder_and_loop_rate_decision():
     assert d.outcome is RateOutcome.REFUSED and "--rate 40" in d.message and "set SCHED_LOOP_RATE" in d.message
     d = decide_loop_rate(50.0, None, explicit=False)
     assert d.outcome is RateOutcome.REFUSED and "SCHED_LOOP_RATE to at least 62.5" in d.message
+
+
+def test_loop_follows_what_is_served_not_what_was_accepted():
+    assert decide_served_rate(40.0, 39.3, explicit=True).outcome is RateOutcome.AS_WANTED  # the real Rover
+    d = decide_served_rate(50.0, 23.0, explicit=False)   # e.g. a 57600 baud radio
+    assert (d.outcome, d.loop_hz) == (RateOutcome.FOLLOWED, 25.0)
+    d = decide_served_rate(50.0, 23.0, explicit=True)
+    assert d.outcome is RateOutcome.REFUSED and d.message.endswith("run with --rate 25")
+    d = decide_served_rate(50.0, 7.0, explicit=False)
+    assert d.outcome is RateOutcome.REFUSED and "fewer than 10 Hz" in d.message and "SERIALn_BAUD" in d.message
 
 
 @pytest.mark.parametrize("flags,uses", [(0xA7, False), (0x33F, True), (0x33F | 0x8000, False), (0x400 | 0x13, False)])

@@ -112,3 +112,22 @@ def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral
     assert exit_fw_s is not None
     after = [(ts, s1, s3) for ts, s1, s3 in servo if ts >= exit_fw_s + 0.5]
     assert after and all((s1, s3) == (1500, 1500) for _, s1, s3 in after)
+
+
+def test_no_gps_the_wait_is_bounded_and_says_why(tmp_path):
+    """Without a fix the EKF never uses GPS: the companion refuses after its bounded wait (120 s of
+    autopilot time, 12 s here at 10x), naming both reasons, and never arms."""
+    with SitlProcess("--firmware-version", "4.7", "--param", "SIM_GPS_DISABLE=1", *OVERRIDE_1S,
+                     vehicle="motorboat", speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",)) as s:
+        t0 = time.monotonic()
+        r = _run(s.tcp_port, tmp_path, "--arm", "--mission", str(_mission(tmp_path)))
+        wall_s = time.monotonic() - t0
+        watcher = mavutil.mavlink_connection(f"tcp:127.0.0.1:{s.tcp_port}", source_system=250)
+        hb = watcher.wait_heartbeat(timeout=5)
+        watcher.close()
+    assert r.returncode == 3, r.stderr
+    msg = re.search(r"refusing to start: (.*)", r.stderr).group(1)
+    assert msg.startswith("navigation not ready after 12") and "GPS fix 1 (needs 3D, 3)" in msg
+    assert "EKF not using GPS (EKF_STATUS_REPORT flags 0xa7)" in msg and "wait for a 3D fix" in msg
+    assert wall_s < 30.0
+    assert not hb.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED
