@@ -91,6 +91,8 @@ def is_rcin(fn: int) -> bool:
 # most likely meant to go, so the suggested fix names that output.
 ROVER_DEFAULT_CHANNEL = {ServoFunction.GROUND_STEERING: 1, ServoFunction.THROTTLE: 3,
                          ServoFunction.THROTTLE_LEFT: 1, ServoFunction.THROTTLE_RIGHT: 3}
+DRIVE_FUNCTIONS = frozenset({ServoFunction.GROUND_STEERING, ServoFunction.THROTTLE, ServoFunction.THROTTLE_LEFT,
+                             ServoFunction.THROTTLE_RIGHT})
 SERVO_CHANNELS_READ = 16  # SERVO1..16: every output of the common boards and of the SITL
 
 
@@ -132,8 +134,15 @@ def bind_outputs(actuators: Sequence[ActuatorSpec], servo_functions: Mapping[int
     taken: set[int] = set()
     suggested: set[int] = set()
 
+    needed = {a.servo_function for a in actuators}
+
     def free_channel(preferred: int) -> int | None:
-        if preferred and servo_functions.get(preferred, 0) == 0 and preferred not in suggested | taken:
+        """The output to propose: the preferred one when it is unassigned or drives the boat in a
+        way this file does not use (a skid-steer file on a rudder boat's SERVO1/3), else the
+        first unassigned one."""
+        cur = servo_functions.get(preferred, 0)
+        if preferred and preferred not in suggested | taken and (
+                cur == 0 or (cur in DRIVE_FUNCTIONS and cur not in needed)):
             return preferred
         for n in sorted(servo_functions):
             if servo_functions[n] == 0 and n not in suggested | taken:
@@ -178,7 +187,8 @@ def bind_outputs(actuators: Sequence[ActuatorSpec], servo_functions: Mapping[int
         else:
             suggested.add(n)
             cur = servo_functions.get(n, 0)
-            problems.append(f"SERVO{n}_FUNCTION is {cur}, the vehicle file's {a.name} needs {fn} "
+            now = f"{cur}" if cur == 0 else f"{cur} ({function_name(cur)})"
+            problems.append(f"SERVO{n}_FUNCTION is {now}, the vehicle file's {a.name} needs {fn} "
                             f"({function_name(fn)}): param set SERVO{n}_FUNCTION {fn}")
     if problems:
         return BindResult(None, tuple(problems))

@@ -50,6 +50,19 @@ def test_mismatch_names_the_exact_parameter():
     assert "param set SERVO5_FUNCTION 26" in r.problems[0]
 
 
+def test_skid_steer_file_on_a_rudder_boat_proposes_rovers_own_outputs():
+    specs = [ActuatorSpec("left", 73), ActuatorSpec("right", 74)]
+    r = bind_outputs(specs, _servos(s1=26, s3=70), OutputPath.RC_OVERRIDE)
+    assert r.problems == ("SERVO1_FUNCTION is 26 (GroundSteering), the vehicle file's left needs 73 (ThrottleLeft): "
+                          "param set SERVO1_FUNCTION 73",
+                          "SERVO3_FUNCTION is 70 (Throttle), the vehicle file's right needs 74 (ThrottleRight): "
+                          "param set SERVO3_FUNCTION 74")
+    # an output the file does use is never proposed for something else
+    r = bind_outputs([RUDDER, ActuatorSpec("left", 73)], _servos(s1=26, s3=70), OutputPath.RC_OVERRIDE)
+    assert r.problems == ("SERVO2_FUNCTION is 0, the vehicle file's left needs 73 (ThrottleLeft): "
+                          "param set SERVO2_FUNCTION 73",)
+
+
 def test_two_actuators_of_one_function_take_successive_outputs():
     specs = [ActuatorSpec("m1", 33), ActuatorSpec("m1b", 33)]
     assert bind_outputs(specs, _servos(s2=33, s5=33), OutputPath.RC_OVERRIDE).binding.channels == (2, 5)

@@ -122,6 +122,18 @@ def test_explicit_rate_denied_by_the_real_firmware_is_refused_with_the_fix(tmp_p
     assert "set SCHED_LOOP_RATE" in r.stderr
 
 
+def test_skid_steer_file_on_the_rudder_boat_is_refused_naming_the_parameters(tmp_path):
+    with Firmware(tmp_path, instance=8) as fw:
+        cmd = _companion(fw, tmp_path)
+        cmd[cmd.index("motorboat")] = "otter"   # ThrottleLeft/Right 73/74: not this firmware's layout
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=gcs_env(tmp_path))
+    assert r.returncode == 3, r.stderr
+    assert ("SERVO1_FUNCTION is 26 (GroundSteering), the vehicle file's left_propeller needs 73 (ThrottleLeft): "
+            "param set SERVO1_FUNCTION 73") in r.stderr
+    assert ("SERVO3_FUNCTION is 70 (Throttle), the vehicle file's right_propeller needs 74 (ThrottleRight): "
+            "param set SERVO3_FUNCTION 74") in r.stderr
+
+
 def test_companion_drives_the_real_motorboat_and_leaves_it_neutral(tmp_path):
     """Start on rover motorboat: MAV_GCS_SYSID read, ATTITUDE 50 Hz denied -> 40 Hz, rudder ->
     SERVO1 and throttle -> SERVO3 by function, a 2 m/s surge step (SERVO3 above neutral, the
