@@ -282,7 +282,10 @@ class Companion:
                 self.link.heartbeat_if_due()
                 self._pump()
                 for a in self._acks:
-                    if a.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+                    # ours only: with --gcs a ground station's own requests are answered on this link too
+                    if (a.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL
+                            and getattr(a, "target_system", 0) in (0, self.link.sysid)
+                            and getattr(a, "target_component", 0) in (0, self.link.compid)):
                         return int(a.result)
                 time.sleep(0.002)
         return None
