@@ -91,6 +91,8 @@ def is_rcin(fn: int) -> bool:
 # most likely meant to go, so the suggested fix names that output.
 ROVER_DEFAULT_CHANNEL = {ServoFunction.GROUND_STEERING: 1, ServoFunction.THROTTLE: 3,
                          ServoFunction.THROTTLE_LEFT: 1, ServoFunction.THROTTLE_RIGHT: 3}
+DRIVE_FUNCTIONS = frozenset({ServoFunction.GROUND_STEERING, ServoFunction.THROTTLE, ServoFunction.THROTTLE_LEFT,
+                             ServoFunction.THROTTLE_RIGHT})
 SERVO_CHANNELS_READ = 16  # SERVO1..16: every output of the common boards and of the SITL
 
 
@@ -132,8 +134,15 @@ def bind_outputs(actuators: Sequence[ActuatorSpec], servo_functions: Mapping[int
     taken: set[int] = set()
     suggested: set[int] = set()
 
+    needed = {a.servo_function for a in actuators}
+
     def free_channel(preferred: int) -> int | None:
-        if preferred and servo_functions.get(preferred, 0) == 0 and preferred not in suggested | taken:
+        """The output to propose: the preferred one when it is unassigned or drives the boat in a
+        way this file does not use (a skid-steer file on a rudder boat's SERVO1/3), else the
+        first unassigned one."""
+        cur = servo_functions.get(preferred, 0)
+        if preferred and preferred not in suggested | taken and (
+                cur == 0 or (cur in DRIVE_FUNCTIONS and cur not in needed)):
             return preferred
         for n in sorted(servo_functions):
             if servo_functions[n] == 0 and n not in suggested | taken:
@@ -178,7 +187,8 @@ def bind_outputs(actuators: Sequence[ActuatorSpec], servo_functions: Mapping[int
         else:
             suggested.add(n)
             cur = servo_functions.get(n, 0)
-            problems.append(f"SERVO{n}_FUNCTION is {cur}, the vehicle file's {a.name} needs {fn} "
+            now = f"{cur}" if cur == 0 else f"{cur} ({function_name(cur)})"
+            problems.append(f"SERVO{n}_FUNCTION is {now}, the vehicle file's {a.name} needs {fn} "
                             f"({function_name(fn)}): param set SERVO{n}_FUNCTION {fn}")
     if problems:
         return BindResult(None, tuple(problems))
@@ -225,6 +235,25 @@ def decide_loop_rate(wanted_hz: float, accepted_hz: float | None, explicit: bool
     return RateDecision(RateOutcome.FOLLOWED, accepted_hz,
                         f"ATTITUDE at {wanted_hz:g} Hz denied, {accepted_hz:g} Hz accepted: the control loop runs "
                         f"at {accepted_hz:g} Hz ({fix} for {wanted_hz:g} Hz)")
+
+
+SERVED_FRACTION = 0.7  # below this share of the loop rate, what arrives is not what was accepted
+
+
+def decide_served_rate(loop_hz: float, served_hz: float, explicit: bool) -> RateDecision:
+    """Accepted is not served: a slow radio (SERIALn_BAUD) or a busy autopilot can deliver less.
+    Then the loop runs at the fastest ladder rate that does arrive, or an explicit ``--rate``
+    is refused, since a loop faster than its attitude only repeats stale samples."""
+    if served_hz >= SERVED_FRACTION * loop_hz:
+        return RateDecision(RateOutcome.AS_WANTED, loop_hz, f"ATTITUDE served at {served_hz:.1f} Hz")
+    rung = max((r for r in RATE_LADDER_HZ if r <= 1.1 * served_hz), default=0.0)
+    why = (f"ATTITUDE accepted at {loop_hz:g} Hz but served at {served_hz:.1f} Hz (the link's baud rate, "
+           f"SERIALn_BAUD, or other streams may be too much for it)")
+    if rung < MIN_LOOP_HZ:
+        return RateDecision(RateOutcome.REFUSED, 0.0, f"{why}: fewer than {MIN_LOOP_HZ:g} Hz to control on")
+    if explicit:
+        return RateDecision(RateOutcome.REFUSED, 0.0, f"{why}: run with --rate {rung:g}")
+    return RateDecision(RateOutcome.FOLLOWED, rung, f"{why}: the control loop runs at {rung:g} Hz")
 
 
 # ----- EKF and GPS -------------------------------------------------------------------------------

@@ -39,7 +39,7 @@ MSG_IDS = {"ATTITUDE": 30, "GPS_RAW_INT": 24, "GLOBAL_POSITION_INT": 33, "SYS_ST
 PARAM_ASKS = 4              # PARAM_REQUEST_READs per name before a silent name counts as absent
 PARAM_BATCH = 10            # reads in flight at once (ArduPilot queues only a few)
 ACK_TIMEOUT_S = 0.5         # wall seconds for one COMMAND_ACK
-ACK_TRIES = 3
+ACK_TRIES = 5              # a lossy radio loses some commands or their ACKs
 NAV_READY_TIMEOUT_S = 120.0  # vehicle seconds: real Rover's EKF takes ~20-40 s after boot to use GPS
 
 
@@ -286,7 +286,10 @@ class Companion:
                 self.link.heartbeat_if_due()
                 self._pump()
                 for a in self._acks:
-                    if a.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+                    # ours only: with --gcs a ground station's own requests are answered on this link too
+                    if (a.command == mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL
+                            and getattr(a, "target_system", 0) in (0, self.link.sysid)
+                            and getattr(a, "target_component", 0) in (0, self.link.compid)):
                         return int(a.result)
                 time.sleep(0.002)
         return None
@@ -296,6 +299,7 @@ class Companion:
         loop follows it (or refuses with the fix, see ``firmware.decide_loop_rate``)."""
         mav, tgt = self.link.mav, self.link.target_system
         accepted_att: float | None = None
+        att_unanswered = False
         for hz in firmware.rate_candidates_hz(self.rate_hz):
             result = self._interval_command("ATTITUDE", hz)
             self.stream_results["ATTITUDE"] = (hz, -1 if result is None else result)
@@ -305,7 +309,8 @@ class Companion:
             denied = [t for t in self.statustexts[-4:] if "too fast" in t or "SCHED_LOOP_RATE" in t]
             log.warning("ATTITUDE at %g Hz: %s%s", hz, "no COMMAND_ACK" if result is None else f"MAV_RESULT {result}",
                         f" ({' '.join(denied)})" if denied else "")
-            if result is None or result not in (mavutil.mavlink.MAV_RESULT_DENIED,):
+            att_unanswered = result is None
+            if result != mavutil.mavlink.MAV_RESULT_DENIED:
                 break  # no answer, or not a rate problem: slower will not help
         for name, hz in STREAMS_HZ.items():
             result = self._interval_command(name, hz)
@@ -321,6 +326,10 @@ class Companion:
                                (mavutil.mavlink.MAV_DATA_STREAM_RC_CHANNELS, 10)):
                 self.link.send(mav.request_data_stream_encode(tgt, 1, stream, int(hz), 1))
             return
+        if att_unanswered:  # every try or its ACK lost: keep the rate; the served rate is measured below
+            log.warning("ATTITUDE at %g Hz: no COMMAND_ACK after %d tries; keeping the loop rate", self.rate_hz,
+                        ACK_TRIES)
+            return
         decision = firmware.decide_loop_rate(self.rate_hz, accepted_att, self.rate_explicit)
         if decision.outcome is firmware.RateOutcome.REFUSED:
             raise StartupError(decision.message)
@@ -334,6 +343,22 @@ class Companion:
         self.rate_hz = hz
         self.period_s = 1.0 / hz
         self.stats = LoopStats(self.period_s / max(1e-9, getattr(self.clock, 'speedup', 1.0)))
+
+    def _follow_served_rate(self) -> None:
+        """What arrives, measured on the autopilot's clock (twice when short, so one slow second at
+        boot does not count); the loop follows it down the ladder, or refuses an explicit --rate."""
+        served = self._measure_attitude_rate()
+        if served < firmware.SERVED_FRACTION * self.rate_hz:
+            served = max(served, self._measure_attitude_rate(2.0))
+        self.attitude_served_hz = served
+        log.info("ATTITUDE served at %.1f Hz (loop %g Hz)", served, self.rate_hz)
+        decision = firmware.decide_served_rate(self.rate_hz, served, self.rate_explicit)
+        if decision.outcome is firmware.RateOutcome.REFUSED:
+            raise StartupError(decision.message)
+        if decision.outcome is firmware.RateOutcome.FOLLOWED:
+            log.warning("%s", decision.message)
+            self._interval_command("ATTITUDE", decision.loop_hz)  # evenly paced at the rate we run
+            self._set_rate(decision.loop_hz)
 
     def _measure_attitude_rate(self, span_s: float = 1.0) -> float:
         """ATTITUDE per second of the autopilot's own time (time_boot_ms, so TCP bursts and a
@@ -399,14 +424,12 @@ class Companion:
                    "attitude and GPS telemetry")
         if self.frame == "boat":
             self._wait_nav_ready()
-        self.attitude_served_hz = self._measure_attitude_rate()
-        log.log(logging.WARNING if self.attitude_served_hz < 0.8 * self.rate_hz else logging.INFO,
-                "ATTITUDE served at %.1f Hz (loop %g Hz)", self.attitude_served_hz, self.rate_hz)
+        self._follow_served_rate()
         if self.arm:
             self._arm()
 
     def _bind_outputs(self) -> None:
-        specs = [firmware.ActuatorSpec(a.name, a.servo_function, getattr(a, "servo_channel", 0))
+        specs = [firmware.ActuatorSpec(a.name, a.servo_function, a.servo_channel)
                  for a in self.vehicle.actuators]
         functions = {n: int(self.params[f"SERVO{n}_FUNCTION"]) for n in range(1, firmware.SERVO_CHANNELS_READ + 1)
                      if f"SERVO{n}_FUNCTION" in self.params}
