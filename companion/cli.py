@@ -190,6 +190,12 @@ def _cmd_identify(args) -> int:
     vehicle = _physical_vehicle(args.vehicle, "identify")
     csv_path = resolve_csv(args.log)
     _check_log_csv(csv_path)
+    with open(csv_path, newline="") as f:
+        logged = [c[4:] for c in f.readline().strip().split(",") if c.startswith("pwm_")]
+    mine = [a.name for a in vehicle.actuators]
+    if logged and logged != mine:
+        raise UsageError(f"{csv_path} was logged for actuators {', '.join(logged)} but --vehicle {args.vehicle} has "
+                         f"{', '.join(mine)}: give the vehicle file the step tests ran with")
     results = identify_log(csv_path)
     if not results:
         print(f"companion identify: no step tests found in {args.log}", file=sys.stderr)
@@ -201,7 +207,11 @@ def _cmd_identify(args) -> int:
     doc = identified_vehicle(f"{vehicle.name}_identified", vehicle.frame, acts, [names[i] for i in mains],
                              names[bows[0]] if bows else None, results)
     if args.out:
-        write_identified(Path(args.out), doc)
+        try:
+            write_identified(Path(args.out), doc)
+        except OSError as exc:
+            raise UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc}): choose a writable path") \
+                from None
         print(f"wrote {args.out}")
     return 0
 

@@ -31,9 +31,13 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "astern.yaml").write_text("name: astern\nsteps:\n  - {duration_s: 10, surge_m_s: -2.0, heading_deg: 0}\n")
     (tmp / "too_fast.yaml").write_text("name: fast\nsteps:\n  - {duration_s: 10, surge_m_s: 9.0, heading_deg: 0}\n")
     (tmp / "nothing.yaml").write_text("name: nothing\nsteps:\n  - {duration_s: 10}\n")
+    (tmp / "mu_asv_log").mkdir()
+    (tmp / "mu_asv_log" / "companion.csv").write_text("t_s,step,north_m,east_m,yaw_rate_rad_s,pwm_main_port,"
+                                                      "pwm_main_starboard,pwm_bow\n0,x,0,0,0,1500,1500,1500\n")
     return {k: str(tmp / v) for k, v in {"report": "report.json", "png": "picture.png", "empty_key": "empty_key",
                                           "file": "a_file", "empty_dir": "empty_dir", "astern": "astern.yaml",
-                                          "too_fast": "too_fast.yaml", "nothing": "nothing.yaml"}.items()}
+                                          "too_fast": "too_fast.yaml", "nothing": "nothing.yaml",
+                                          "mu_asv_log": "mu_asv_log"}.items()}
 
 
 def _run(*rest: str) -> list[str]:
@@ -109,6 +113,10 @@ USAGE_CASES = [
                                         "{empty_dir}"], 2, ["identified first-order file", "physical vehicle file"]),
     ("identify with an identified file", ["identify", "{empty_dir}", "--vehicle", "mu_asv_identified"], 2,
      ["identified first-order file"]),
+    ("identify a mu_asv log as the otter", ["identify", "{mu_asv_log}", "--vehicle", "otter"], 2,
+     ["logged for actuators main_port, main_starboard, bow", "left_propeller"]),
+    ("identify a log without step tests", ["identify", "{mu_asv_log}", "--vehicle", "mu_asv"], 2,
+     ["no step tests found"]),
     ("demo out under a file", ["demo", "--out", "{file}/demo"], 2, ["--out", "cannot create the folder"]),
     ("seed002 law on a physical vehicle", _run("--vehicle", "mu_asv", "--controller", "mu_asv_ga1"), 2,
      ["seed002 runs on an identified first-order vehicle"]),
