@@ -377,12 +377,13 @@ class Companion:
         self._bind_outputs()
         if self.binding is not None:
             self._read_params([f"SERVO{n}_{k}" for n in self.binding.channels for k in ("MIN", "MAX", "TRIM", "REVERSED")])
-        if self.set_override_timeout and self._uses_overrides():
-            self._shorten_override_timeout()
         # ArduPilot's own override-disable switch (RCx_OPTION 46) is a pilot takeover switch too
         self.pilot_channels += [c for c in range(1, 17) if int(self.params.get(f"RC{c}_OPTION", 0)) == 46]
         self._open_sticks()
         problems = self.preflight_problems()
+        if self.set_override_timeout and self._uses_overrides() and all(OVERRIDE_FIX in p for p in problems):
+            self._shorten_override_timeout()   # only when nothing else is wrong: a refusal changes nothing
+            problems = self.preflight_problems()
         if problems:
             raise StartupError("; ".join(problems))
         try:
@@ -496,10 +497,11 @@ class Companion:
         return self.output_name in ("rc-override", "rc-passthrough", "manual-control")
 
     def _shorten_override_timeout(self) -> None:
-        """--set-override-timeout: PARAM_SET RC_OVERRIDE_TIME to the safe value when it is longer
-        (or never lapses), and believe it only from the autopilot's PARAM_VALUE echo."""
+        """--set-override-timeout: PARAM_SET RC_OVERRIDE_TIME to the safe value when it is longer,
+        never lapses, is 0 (overrides off) or shorter than three periods, and believe it only from
+        the autopilot's PARAM_VALUE echo."""
         ot = self.params.get("RC_OVERRIDE_TIME", 3.0)
-        if 0 < ot <= MAX_OVERRIDE_TIME_S:
+        if 3 * self.period_s <= ot <= MAX_OVERRIDE_TIME_S:
             return
         mav, tgt = self.link.mav, self.link.target_system
         self.params.pop("RC_OVERRIDE_TIME", None)
@@ -522,8 +524,8 @@ class Companion:
 
     def preflight_problems(self) -> list[str]:
         """Why ArduPilot would silently drop what we send (REFERENCE.md section 1), outputs the
-        vehicle file names that the autopilot does not drive, or a last command kept driving for
-        long after we are gone."""
+        vehicle file names that the autopilot does not drive, or an autopilot that would keep
+        driving on our last command for long after we are gone."""
         problems = list(self._binding_problems)
         if self._uses_overrides():
             g = self.gcs_sysid
@@ -536,9 +538,9 @@ class Companion:
                                 f"--sysid {g.value}")
             ot = self.params.get("RC_OVERRIDE_TIME", 3.0)
             if ot == 0:
-                problems.append("autopilot RC_OVERRIDE_TIME is 0: overrides are disabled")
+                problems.append(f"autopilot RC_OVERRIDE_TIME is 0: overrides are disabled; fix: {OVERRIDE_FIX}")
             elif 0 < ot < 3 * self.period_s:
-                problems.append(f"RC_OVERRIDE_TIME {ot:g} s is shorter than three control periods")
+                problems.append(f"RC_OVERRIDE_TIME {ot:g} s is shorter than three control periods; fix: {OVERRIDE_FIX}")
             elif ot < 0 or ot > MAX_OVERRIDE_TIME_S:
                 lasts = "forever" if ot < 0 else f"for {ot:g} s"
                 problems.append(f"autopilot RC_OVERRIDE_TIME is {ot:g} s: if the companion dies or its link is cut "

@@ -35,7 +35,7 @@ def _mission(tmp_path, duration_s=6.0):
 def _run(port, tmp_path, *extra, timeout=90):
     cmd = [*COMPANION, "--connect", f"tcp:127.0.0.1:{port}", "--vehicle", "motorboat",
            "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup", str(SPEEDUP),
-           "--log-level", "info", *extra]
+           "--log-level", "info", "--set-override-timeout", *extra]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=gcs_env(tmp_path))
 
 
@@ -77,7 +77,7 @@ def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral
         proc = subprocess.Popen([*COMPANION, "--connect", f"tcp:127.0.0.1:{s.tcp_port}", "--vehicle", "motorboat",
                                  "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup",
                                  str(SPEEDUP), "--arm", "--mission", str(_mission(tmp_path)), "--log",
-                                 str(tmp_path / "log"), "--log-level", "info"],
+                                 str(tmp_path / "log"), "--log-level", "info", "--set-override-timeout"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
         servo: list[tuple[float, int, int]] = []   # (autopilot s, servo1, servo3)
         exit_fw_s = None
@@ -90,7 +90,7 @@ def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral
                 servo.append((last_fw_s, m.servo1_raw, m.servo3_raw))
             if exit_fw_s is None and proc.poll() is not None:
                 exit_fw_s = last_fw_s
-            if exit_fw_s is not None and last_fw_s > exit_fw_s + 4.0:  # past RC_OVERRIDE_TIME (3 s)
+            if exit_fw_s is not None and last_fw_s > exit_fw_s + 4.0:  # well past RC_OVERRIDE_TIME
                 break
         out, err = proc.communicate(timeout=10)
         watcher.close()
@@ -103,7 +103,7 @@ def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral
     assert float(re.search(r"navigation ready after ([\d.]+) s", err).group(1)) > 5.0   # it did wait
     first_drive_s = min(ts for ts, s1, s3 in servo if s3 != 1500)
     assert first_drive_s >= 35.0   # not before the 4.7 profile's EKF uses GPS (35 s after the first fix)
-    rows = (tmp_path / "log" / "companion.csv").read_text().splitlines()
+    rows = (tmp_path / "log" / "latest" / "companion.csv").read_text().splitlines()
     t = [float(r.split(",")[0]) for r in rows[1:]]
     periods = sorted(b - a for a, b in zip(t, t[1:]))
     assert periods[len(periods) // 2] == pytest.approx(0.025, abs=0.002)   # the loop runs at 40 Hz

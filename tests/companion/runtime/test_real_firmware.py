@@ -2,11 +2,13 @@
 
 Skipped with the reason when that folder is absent (a user's fresh clone); CI has it.  Each
 test starts its own firmware instance (-I 5..9, TCP 5760+10N) in a temporary working folder
-and stops it by its PID.  RC_OVERRIDE_TIME is left at its default (3 s): the companion's
-release, not the timeout, is what must bring the outputs back to neutral.
+and stops it by its PID.  The firmware ships RC_OVERRIDE_TIME 3 s, which the companion refuses;
+``--set-override-timeout`` sets 1 s first.  The neutral within 0.5 s after SIGTERM is still the
+companion's release, not the timeout.
 """
 from __future__ import annotations
 
+import os
 import re
 import signal
 import socket
@@ -106,7 +108,7 @@ def _controller(tmp_path):
 def _companion(fw: Firmware, tmp_path: Path, *extra: str) -> list[str]:
     return [*COMPANION, "--connect", f"tcp:127.0.0.1:{fw.serial0}", "--vehicle", "motorboat",
             "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup", str(SPEEDUP),
-            "--log-level", "info", *extra]
+            "--log-level", "info", "--set-override-timeout", *extra]
 
 
 def test_explicit_rate_denied_by_the_real_firmware_is_refused_with_the_fix(tmp_path):
@@ -156,7 +158,7 @@ def test_companion_drives_the_real_motorboat_and_leaves_it_neutral(tmp_path):
                     term_fw_s = fw_s
                 if term_fw_s is not None and exit_fw_s is None and proc.poll() is not None:
                     exit_fw_s = fw_s
-                if exit_fw_s is not None and fw_s > exit_fw_s + 4.0:  # past RC_OVERRIDE_TIME (3 s)
+                if exit_fw_s is not None and fw_s > exit_fw_s + 4.0:  # past RC_OVERRIDE_TIME
                     break
             out, err = proc.communicate(timeout=15)
             obs.close()
