@@ -55,6 +55,20 @@ def parse_mission(data: dict, file: str | Path) -> Mission:
             raise ConfigError(file, f"steps[{i}].heading_deg", f"{s.heading_deg} is out of range; allowed -360 .. 360")
         if s.hold is not None and s.hold != "here":
             raise ConfigError(file, f"steps[{i}].hold", "only 'here' is allowed")
+        if s.neutral is not None and s.neutral != "yes":
+            raise ConfigError(file, f"steps[{i}].neutral", "only 'yes' is allowed (leave it out otherwise)")
+        if (s.lat_deg is None) != (s.lon_deg is None):
+            raise ConfigError(file, f"steps[{i}]", "lat_deg and lon_deg go together: give both or neither")
+        points = [k for k, v in (("hold", s.hold), ("north_m/east_m", s.north_m if s.north_m is not None else s.east_m),
+                                 ("lat_deg/lon_deg", s.lat_deg)) if v is not None]
+        kinds = points + [k for k, v in (("waypoints", s.waypoints or None), ("surge_m_s", s.surge_m_s),
+                                         ("roll_rate_deg_s", s.roll_rate_deg_s)) if v is not None]
+        if len(points) > 1 or (points and len(kinds) > len(points)) or ("waypoints" in kinds and len(kinds) > 1):
+            raise ConfigError(file, f"steps[{i}]", f"sets {' and '.join(kinds)}: a step does one thing (a point to "
+                              f"hold, waypoints, or surge with heading or roll rate); split it into two steps")
+        if s.speed_m_s is not None and not s.waypoints:
+            raise ConfigError(file, f"steps[{i}].speed_m_s", "is the speed along waypoints; without waypoints use "
+                              "surge_m_s")
     return m
 
 

@@ -31,13 +31,16 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "astern.yaml").write_text("name: astern\nsteps:\n  - {duration_s: 10, surge_m_s: -2.0, heading_deg: 0}\n")
     (tmp / "too_fast.yaml").write_text("name: fast\nsteps:\n  - {duration_s: 10, surge_m_s: 9.0, heading_deg: 0}\n")
     (tmp / "nothing.yaml").write_text("name: nothing\nsteps:\n  - {duration_s: 10}\n")
+    (tmp / "two_things.yaml").write_text("name: two\nsteps:\n  - {duration_s: 10, hold: here, surge_m_s: 1.0}\n")
+    (tmp / "half_point.yaml").write_text("name: half\nsteps:\n  - {duration_s: 10, lat_deg: 35.0}\n")
     (tmp / "mu_asv_log").mkdir()
     (tmp / "mu_asv_log" / "companion.csv").write_text("t_s,step,north_m,east_m,yaw_rate_rad_s,pwm_main_port,"
                                                       "pwm_main_starboard,pwm_bow\n0,x,0,0,0,1500,1500,1500\n")
     return {k: str(tmp / v) for k, v in {"report": "report.json", "png": "picture.png", "empty_key": "empty_key",
                                           "file": "a_file", "empty_dir": "empty_dir", "astern": "astern.yaml",
                                           "too_fast": "too_fast.yaml", "nothing": "nothing.yaml",
-                                          "mu_asv_log": "mu_asv_log"}.items()}
+                                          "mu_asv_log": "mu_asv_log", "two_things": "two_things.yaml",
+                                          "half_point": "half_point.yaml"}.items()}
 
 
 def _run(*rest: str) -> list[str]:
@@ -104,6 +107,9 @@ USAGE_CASES = [
      ["steps[0].surge_m_s", "-2 m/s is beyond what vehicle mu_asv can reach", "allowed -1.35 .. 1.53 m/s"]),
     ("identified: step beyond E", _run("--vehicle", "mu_asv_identified", "--controller", "identified_surge_heading",
                                        "--mission", "{too_fast}"), 2, ["allowed -1.5 .. 1.92 m/s"]),
+    ("step that does two things", _run(*MU, "--mission", "{two_things}"), 2,
+     ["sets hold and surge_m_s", "split it into two steps"]),
+    ("latitude without longitude", _run(*MU, "--mission", "{half_point}"), 2, ["lat_deg and lon_deg go together"]),
     ("step that sets nothing", _run(*MU, "--mission", "{nothing}"), 2, ["sets nothing", "neutral: yes"]),
     ("no default mission for the profile", _run("--vehicle", "auv_2dof", "--controller", "auv_surge_roll"), 2,
      ["has no default mission", "--mission FILE"]),
