@@ -64,9 +64,9 @@ def speedup(text: str) -> float:
 
 
 def positive_seconds(text: str) -> float:
-    value = _number(text, "a duration in seconds > 0")
+    value = _number(text, "a duration in seconds, > 0 and < 1e7")
     if not 0.0 < value < 1e7:
-        raise argparse.ArgumentTypeError(f"{text} s: a duration in seconds > 0")
+        raise argparse.ArgumentTypeError(f"{text} s is out of range: a duration in seconds, > 0 and < 1e7")
     return value
 
 

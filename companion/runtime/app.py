@@ -830,3 +830,4 @@ def install_signal_handlers(app: Companion) -> None:
         app.stop_reason = f"signal {signal.Signals(signum).name}"
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGHUP, stop)   # the terminal or SSH session closed: release too, do not just die

@@ -40,7 +40,8 @@ def test_a_wrong_controller_key_names_file_key_and_range(tmp_path):
     assert r.returncode == 2 and str(bad) in r.stderr and "rate_hz" in r.stderr and "10 .. 200" in r.stderr
 
 
-def test_sigterm_releases_the_overrides_and_logs_are_readable(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])   # SIGHUP: the SSH session closed
+def test_sigterm_releases_the_overrides_and_logs_are_readable(tmp_path, sig):
     mission = tmp_path / "m.yaml"
     mission.write_text("name: m\nsteps:\n  - {duration_s: 600, surge_m_s: 1.5, heading_deg: 0}\n")
     with SitlProcess(vehicle="otter", speedup=5.0, endpoints=("tcpin:127.0.0.1:0",)) as s:
@@ -55,7 +56,7 @@ def test_sigterm_releases_the_overrides_and_logs_are_readable(tmp_path):
             m = watcher.recv_match(type="SERVO_OUTPUT_RAW", blocking=True, timeout=1)
             driving = m is not None and m.servo1_raw > 1600
         assert driving, proc.stderr.read() if proc.poll() is not None else "not driving"
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(sig)
         out, err = proc.communicate(timeout=20)
         texts, outputs = [], []
         t_end = time.monotonic() + 2.0
@@ -68,8 +69,8 @@ def test_sigterm_releases_the_overrides_and_logs_are_readable(tmp_path):
             elif m.get_type() == "SERVO_OUTPUT_RAW":
                 outputs.append((m.servo1_raw, m.servo2_raw))
         watcher.close()
-    assert proc.returncode == 0 and '"stop": "signal SIGTERM"' in out
-    assert any("companion: stop: signal SIGTERM" in t for t in texts), texts
+    assert proc.returncode == 0 and f'"stop": "signal {sig.name}"' in out
+    assert any(f"companion: stop: signal {sig.name}" in t for t in texts), texts
     assert outputs and outputs[-1] == (1500, 1500)   # released: the receiver's neutral sticks
     tlog = tmp_path / "log" / "latest" / "companion.tlog"
     dump = subprocess.run([sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"), "--types",
