@@ -82,6 +82,11 @@ def _cmd_run(args) -> int:
     if args.joystick:
         from companion.config.joystick import load_joystick
         joystick = load_joystick(args.joystick)
+        if joystick.source == "pygame":
+            import importlib.util
+            if importlib.util.find_spec("pygame") is None:
+                raise UsageError(f"--joystick {args.joystick}: its source is pygame, which is not installed: "
+                                 f".venv/bin/pip install pygame, or use a joystick file with source: linux")
         if joystick.source == "mavlink" and not args.gcs:
             raise UsageError(f"--joystick {args.joystick}: its sticks come as MAVLink MANUAL_CONTROL from the ground "
                              f"station: add --gcs URL (e.g. --gcs udpin:0.0.0.0:14550)")
