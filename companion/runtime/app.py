@@ -2,7 +2,7 @@
 
 Each tick: drain the link -> estimation -> safety -> guidance/control/allocation (the
 ``Pipeline``) -> output backend -> logs.  On a fault the safety machine holds neutral and
-then releases the overrides; on exit (mission end, SIGINT/SIGTERM, an exception) the same,
+then releases the overrides; on exit (mission end, SIGINT/SIGTERM/SIGHUP, an exception) the same,
 then the channels are released with the right values.
 """
 from __future__ import annotations
