@@ -240,9 +240,11 @@ def _cmd_plot(args) -> int:
     except ImportError:
         raise UsageError("plotting needs matplotlib: .venv/bin/pip install -e '.[plot]' "
                          "(or copy the log to a computer that has it)") from None
-    from companion.plot import plot_log
+    from companion.plot import EmptyLogError, plot_log
     try:
         pngs = plot_log(csv_path, Path(args.out) if args.out else None)
+    except EmptyLogError as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot write the PNGs ({exc.strerror or exc}): choose a writable --out") \
             from None

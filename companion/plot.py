@@ -8,11 +8,21 @@ from pathlib import Path
 import numpy as np
 
 
+class EmptyLogError(ValueError):
+    """The log has its header but no complete row yet."""
+
+
 def read_log(path: Path) -> dict[str, np.ndarray]:
+    """Columns of a companion.csv.  A last row cut short (the process killed mid-write, a power
+    cut) is left out rather than failing the whole log."""
     with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+        reader = csv.DictReader(f)
+        rows = [r for r in reader if None not in r.values() and None not in r]
+        names = reader.fieldnames or []
     cols: dict[str, np.ndarray] = {}
-    for key in (rows[0].keys() if rows else []):
+    if not rows:
+        return {k: np.zeros(0) for k in names}
+    for key in rows[0].keys():
         vals = []
         for r in rows:
             try:
@@ -95,6 +105,8 @@ def plot_log(log: Path, out_dir: Path | None = None, title: str | None = None) -
     out_dir = out_dir or log.parent
     out_dir.mkdir(parents=True, exist_ok=True)
     c = read_log(log)
+    if len(c.get("t_s", ())) == 0:
+        raise EmptyLogError(f"{log} has no complete row yet: nothing to plot")
     title = run_title(log, title)
     t = c["t_s"] - c["t_s"][0]
     steps = _step_starts(t, c["step"]) if "step" in c else []

@@ -33,6 +33,8 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "nothing.yaml").write_text("name: nothing\nsteps:\n  - {duration_s: 10}\n")
     (tmp / "two_things.yaml").write_text("name: two\nsteps:\n  - {duration_s: 10, hold: here, surge_m_s: 1.0}\n")
     (tmp / "half_point.yaml").write_text("name: half\nsteps:\n  - {duration_s: 10, lat_deg: 35.0}\n")
+    (tmp / "header_only").mkdir()
+    (tmp / "header_only" / "companion.csv").write_text("t_s,wall_s,step,north_m\n")
     (tmp / "mu_asv_log").mkdir()
     (tmp / "mu_asv_log" / "companion.csv").write_text("t_s,step,north_m,east_m,yaw_rate_rad_s,pwm_main_port,"
                                                       "pwm_main_starboard,pwm_bow\n0,x,0,0,0,1500,1500,1500\n")
@@ -40,7 +42,7 @@ def _files(tmp: Path) -> dict[str, str]:
                                           "file": "a_file", "empty_dir": "empty_dir", "astern": "astern.yaml",
                                           "too_fast": "too_fast.yaml", "nothing": "nothing.yaml",
                                           "mu_asv_log": "mu_asv_log", "two_things": "two_things.yaml",
-                                          "half_point": "half_point.yaml"}.items()}
+                                          "half_point": "half_point.yaml", "header_only": "header_only"}.items()}
 
 
 def _run(*rest: str) -> list[str]:
@@ -63,6 +65,7 @@ USAGE_CASES = [
     ("plot missing dir", ["plot", "out/nothing-here"], 2, ["out/nothing-here: no such file or folder", "run folder"]),
     ("plot report.json", ["plot", "{report}"], 2, ["is not a companion log (no t_s column)", "companion.csv"]),
     ("plot empty dir", ["plot", "{empty_dir}"], 2, ["no companion.csv in it"]),
+    ("plot a log with no rows", ["plot", "{header_only}"], 2, ["has no complete row yet"]),
     ("identify missing dir", ["identify", "out/nothing-here", "--vehicle", "mu_asv"], 2, ["no such file or folder"]),
     ("identify report.json", ["identify", "{report}", "--vehicle", "mu_asv"], 2, ["is not a companion log"]),
     ("png as vehicle", _run("--vehicle", "{png}", "--controller", "mu_asv_station"), 2,

@@ -32,3 +32,10 @@ def test_plot_with_faults_steps_and_twin_thrusters(tmp_path):
     (tmp_path / "companion.csv").write_text("\n".join(rows) + "\n")
     pngs = plot_log(tmp_path / "companion.csv", tmp_path / "png", title="otter, calm water")
     assert [p.name for p in pngs] == ["response.png", "track.png"] and all(p.stat().st_size > 10_000 for p in pngs)
+
+
+def test_a_row_cut_short_by_a_kill_is_left_out(tmp_path):
+    from companion.plot import read_log
+    (tmp_path / "companion.csv").write_text("t_s,step,north_m\n0,a,1\n0.02,a,2\n0.04,a")   # SIGKILL mid-row
+    c = read_log(tmp_path / "companion.csv")
+    assert list(c["t_s"]) == [0.0, 0.02] and list(c["north_m"]) == [1.0, 2.0]
