@@ -82,6 +82,11 @@ def _cmd_run(args) -> int:
     if args.joystick:
         from companion.config.joystick import load_joystick
         joystick = load_joystick(args.joystick)
+        if joystick.source == "pygame":
+            import importlib.util
+            if importlib.util.find_spec("pygame") is None:
+                raise UsageError(f"--joystick {args.joystick}: its source is pygame, which is not installed: "
+                                 f".venv/bin/pip install pygame, or use a joystick file with source: linux")
         if joystick.source == "mavlink" and not args.gcs:
             raise UsageError(f"--joystick {args.joystick}: its sticks come as MAVLink MANUAL_CONTROL from the ground "
                              f"station: add --gcs URL (e.g. --gcs udpin:0.0.0.0:14550)")
@@ -193,6 +198,12 @@ def _cmd_identify(args) -> int:
     vehicle = _physical_vehicle(args.vehicle, "identify")
     csv_path = resolve_csv(args.log)
     _check_log_csv(csv_path)
+    with open(csv_path, newline="") as f:
+        logged = [c[4:] for c in f.readline().strip().split(",") if c.startswith("pwm_")]
+    mine = [a.name for a in vehicle.actuators]
+    if logged and logged != mine:
+        raise UsageError(f"{csv_path} was logged for actuators {', '.join(logged)} but --vehicle {args.vehicle} has "
+                         f"{', '.join(mine)}: give the vehicle file the step tests ran with")
     results = identify_log(csv_path)
     if not results:
         print(f"companion identify: no step tests found in {args.log}", file=sys.stderr)
@@ -204,7 +215,11 @@ def _cmd_identify(args) -> int:
     doc = identified_vehicle(f"{vehicle.name}_identified", vehicle.frame, acts, [names[i] for i in mains],
                              names[bows[0]] if bows else None, results)
     if args.out:
-        write_identified(Path(args.out), doc)
+        try:
+            write_identified(Path(args.out), doc)
+        except OSError as exc:
+            raise UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc}): choose a writable path") \
+                from None
         print(f"wrote {args.out}")
     return 0
 
@@ -228,9 +243,11 @@ def _cmd_plot(args) -> int:
     except ImportError:
         raise UsageError("plotting needs matplotlib: .venv/bin/pip install -e '.[plot]' "
                          "(or copy the log to a computer that has it)") from None
-    from companion.plot import plot_log
+    from companion.plot import EmptyLogError, plot_log
     try:
         pngs = plot_log(csv_path, Path(args.out) if args.out else None)
+    except EmptyLogError as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot write the PNGs ({exc.strerror or exc}): choose a writable --out") \
             from None

@@ -31,9 +31,18 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "astern.yaml").write_text("name: astern\nsteps:\n  - {duration_s: 10, surge_m_s: -2.0, heading_deg: 0}\n")
     (tmp / "too_fast.yaml").write_text("name: fast\nsteps:\n  - {duration_s: 10, surge_m_s: 9.0, heading_deg: 0}\n")
     (tmp / "nothing.yaml").write_text("name: nothing\nsteps:\n  - {duration_s: 10}\n")
+    (tmp / "two_things.yaml").write_text("name: two\nsteps:\n  - {duration_s: 10, hold: here, surge_m_s: 1.0}\n")
+    (tmp / "half_point.yaml").write_text("name: half\nsteps:\n  - {duration_s: 10, lat_deg: 35.0}\n")
+    (tmp / "header_only").mkdir()
+    (tmp / "header_only" / "companion.csv").write_text("t_s,wall_s,step,north_m\n")
+    (tmp / "mu_asv_log").mkdir()
+    (tmp / "mu_asv_log" / "companion.csv").write_text("t_s,step,north_m,east_m,yaw_rate_rad_s,pwm_main_port,"
+                                                      "pwm_main_starboard,pwm_bow\n0,x,0,0,0,1500,1500,1500\n")
     return {k: str(tmp / v) for k, v in {"report": "report.json", "png": "picture.png", "empty_key": "empty_key",
                                           "file": "a_file", "empty_dir": "empty_dir", "astern": "astern.yaml",
-                                          "too_fast": "too_fast.yaml", "nothing": "nothing.yaml"}.items()}
+                                          "too_fast": "too_fast.yaml", "nothing": "nothing.yaml",
+                                          "mu_asv_log": "mu_asv_log", "two_things": "two_things.yaml",
+                                          "half_point": "half_point.yaml", "header_only": "header_only"}.items()}
 
 
 def _run(*rest: str) -> list[str]:
@@ -56,6 +65,7 @@ USAGE_CASES = [
     ("plot missing dir", ["plot", "out/nothing-here"], 2, ["out/nothing-here: no such file or folder", "run folder"]),
     ("plot report.json", ["plot", "{report}"], 2, ["is not a companion log (no t_s column)", "companion.csv"]),
     ("plot empty dir", ["plot", "{empty_dir}"], 2, ["no companion.csv in it"]),
+    ("plot a log with no rows", ["plot", "{header_only}"], 2, ["has no complete row yet"]),
     ("identify missing dir", ["identify", "out/nothing-here", "--vehicle", "mu_asv"], 2, ["no such file or folder"]),
     ("identify report.json", ["identify", "{report}", "--vehicle", "mu_asv"], 2, ["is not a companion log"]),
     ("png as vehicle", _run("--vehicle", "{png}", "--controller", "mu_asv_station"), 2,
@@ -100,6 +110,9 @@ USAGE_CASES = [
      ["steps[0].surge_m_s", "-2 m/s is beyond what vehicle mu_asv can reach", "allowed -1.35 .. 1.53 m/s"]),
     ("identified: step beyond E", _run("--vehicle", "mu_asv_identified", "--controller", "identified_surge_heading",
                                        "--mission", "{too_fast}"), 2, ["allowed -1.5 .. 1.92 m/s"]),
+    ("step that does two things", _run(*MU, "--mission", "{two_things}"), 2,
+     ["sets hold and surge_m_s", "split it into two steps"]),
+    ("latitude without longitude", _run(*MU, "--mission", "{half_point}"), 2, ["lat_deg and lon_deg go together"]),
     ("step that sets nothing", _run(*MU, "--mission", "{nothing}"), 2, ["sets nothing", "neutral: yes"]),
     ("no default mission for the profile", _run("--vehicle", "auv_2dof", "--controller", "auv_surge_roll"), 2,
      ["has no default mission", "--mission FILE"]),
@@ -109,6 +122,10 @@ USAGE_CASES = [
                                         "{empty_dir}"], 2, ["identified first-order file", "physical vehicle file"]),
     ("identify with an identified file", ["identify", "{empty_dir}", "--vehicle", "mu_asv_identified"], 2,
      ["identified first-order file"]),
+    ("identify a mu_asv log as the otter", ["identify", "{mu_asv_log}", "--vehicle", "otter"], 2,
+     ["logged for actuators main_port, main_starboard, bow", "left_propeller"]),
+    ("identify a log without step tests", ["identify", "{mu_asv_log}", "--vehicle", "mu_asv"], 2,
+     ["no step tests found"]),
     ("demo out under a file", ["demo", "--out", "{file}/demo"], 2, ["--out", "cannot create the folder"]),
     ("seed002 law on a physical vehicle", _run("--vehicle", "mu_asv", "--controller", "mu_asv_ga1"), 2,
      ["seed002 runs on an identified first-order vehicle"]),

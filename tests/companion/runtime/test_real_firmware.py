@@ -8,6 +8,7 @@ requires; the release, not that timeout, is what must bring the outputs back.
 """
 from __future__ import annotations
 
+import os
 import re
 import signal
 import socket
