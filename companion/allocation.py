@@ -86,8 +86,9 @@ class ForceAllocator:
     """Pure apart from its model of the actuators' own state (thrust lags), which it returns."""
 
     def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
-                 dead_zone: float = 0.0):
+                 dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0):
         self.vehicle = vehicle
+        self.rudder_min_speed_m_s = rudder_min_speed_m_s
         self.sway_weight = sway_weight
         self.response_time_s = response_time_s
         self.kinds = [a.kind for a in vehicle.actuators]
@@ -160,7 +161,9 @@ class ForceAllocator:
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
                  thrust_state: np.ndarray, dt: float) -> tuple[AllocationResult, np.ndarray]:
         tau = np.array(tau, float)
-        b = self.b_static if self.static_geometry else self._b(surge_m_s)
+        # nearly stopped (or going slow astern) the rudder is taken at the floor speed ahead
+        rudder_u = surge_m_s if abs(surge_m_s) >= self.rudder_min_speed_m_s else self.rudder_min_speed_m_s
+        b = self.b_static if self.static_geometry else self._b(rudder_u)
         w = self._weights(dofs)
         def ck(stage: str):  # the solution matrices stay valid only while the geometry does
             return (stage, dofs) if self.static_geometry else None

@@ -15,9 +15,11 @@ from companion.config.schema import (ConfigError, choice, load_yaml_file, number
 PROFILES = ("surge-heading", "surge-roll", "station-keeping", "waypoints")
 BOUNDARY = ("sat", "sigmoid")
 LAWS = ("seed", "dob")
-LAW_DOC = ("seed: the paper's law as written (the switching gain alone rejects what the model does not know); "
-           "dob: the disturbance observer's estimate is cancelled in the equivalent control and the model is "
-           "evaluated on the reference (companion/control/disturbance.py)")
+LAW_DOC = ("dob (the default, the safe one): the disturbance observer's estimate is cancelled in the equivalent "
+           "control and the model is evaluated on the reference (companion/control/disturbance.py); seed: the "
+           "paper's law as written (the switching gain alone rejects what the model does not know, and its "
+           "equivalent control cancels the modelled damping on the measurement: positive feedback when the "
+           "boat damps less or steers harder than its file says)")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -35,7 +37,7 @@ class SmcGains:
     reference_time_constant_s: float = number(0.0, 600.0, default=0.0,
                                               doc="first-order reference model for set-point steps (0 = raw step); "
                                                   "match it to slow actuators")
-    law: str = choice(LAWS, default="seed", doc=LAW_DOC)
+    law: str = choice(LAWS, default="dob", doc=LAW_DOC)
     observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
                                              doc="dob: bandwidth of the disturbance observer")
 
@@ -63,7 +65,7 @@ class PositionSmc:
     measurement_filter_s: float = number(0.0, 60.0, default=0.0,
                                          doc="first-order low-pass on the measured velocity (0 = none): a wave "
                                              "filter, so slow thrusters do not answer first-order wave motion")
-    law: str = choice(LAWS, default="seed", doc=LAW_DOC)
+    law: str = choice(LAWS, default="dob", doc=LAW_DOC)
     observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
                                              doc="dob: bandwidth of the disturbance observer")
 
@@ -97,6 +99,11 @@ class StationKeeping:
                                        doc="thrust commands below this share of a thruster's maximum stay neutral: "
                                            "a small command would jump the dead band on every sign change of "
                                            "the sensor noise and dither the thruster")
+    rudder_min_speed_m_s: float = number(0.0, 20.0, default=1.0,
+                                         doc="the allocator takes a rudder's effect (lift ~ u|u|) at no less than "
+                                             "this speed: nearly stopped, dividing a moment by u^2 would throw the "
+                                             "rudder hard over for any command (and propeller wash, which the "
+                                             "model does not know, makes it bite there)")
     lateral_weight: float = number(0.0, 1.0, default=1.0,
                                    doc="allocation priority of the sway force against yaw (a bow thruster "
                                        "that also yaws the hull gets little)")

@@ -31,7 +31,7 @@ def seed001_control(m: PhysicalModel, u: float, v: float, r: float, u_d: float, 
                     eta: float, phi: float, disturbance=(0.0, 0.0, 0.0)) -> VirtualCommand:
     vi = m.vehicle.virtual_inputs
     one_minus_h = 1.0 - vi.thrust_deduction
-    gains = SmcGains(eta=eta, phi=phi)
+    gains = SmcGains(eta=eta, phi=phi, law="seed")
     v_sway = m.sway_terms(u, v, r) + disturbance[1]
     n_yaw = m.yaw_terms(u, v, r) + disturbance[2]
     b_sway = m.t2 * vi.y_delta_n_rad + m.t3 * vi.n_delta_n_m_rad

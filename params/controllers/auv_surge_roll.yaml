@@ -9,5 +9,5 @@ source: >
   and the propeller's torque is not in the model: a thin boundary layer (0.1 rad/s) and a
   stronger integral (2/s) keep the roll-rate error under 0.5 % (`sitl evaluate`; with 0.2 and
   0.5/s it was 5.5 %).
-surge: {eta: 0.3, phi: 0.1, boundary: sat, integral_per_s: 0.3}
-roll_rate: {eta: 2.0, phi: 0.1, boundary: sat, integral_per_s: 2.0}
+surge: {law: seed, eta: 0.3, phi: 0.1, boundary: sat, integral_per_s: 0.3}
+roll_rate: {law: seed, eta: 2.0, phi: 0.1, boundary: sat, integral_per_s: 2.0}
