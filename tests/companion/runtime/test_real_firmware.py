@@ -43,6 +43,20 @@ SPEEDUP = 5.0
 NEUTRAL_US = 1500
 
 
+def _listening(port: int) -> bool:
+    """A TCP socket in LISTEN on ``port`` (Linux /proc/net/tcp: state 0A), seen without connecting."""
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            fields = line.split()
+            if fields[3] == "0A" and int(fields[1].rsplit(":", 1)[1], 16) == port:
+                return True
+    return False
+
+
 class Firmware:
     """``run-sitl rover -I N``: boots once something connects to SERIAL0 (TCP 5760+10N)."""
 
@@ -58,8 +72,7 @@ class Firmware:
                                      stdout=self.log, stderr=subprocess.STDOUT, env=gcs_env(tmp_path))
         deadline = time.monotonic() + 15
         while time.monotonic() < deadline:  # listening, without connecting (that would start the boot)
-            out = subprocess.run(["ss", "-ltn", f"sport = :{self.serial0}"], capture_output=True, text=True).stdout
-            if str(self.serial0) in out:
+            if _listening(self.serial0):
                 return
             if self.proc.poll() is not None:
                 break
