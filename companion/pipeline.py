@@ -135,6 +135,8 @@ def _floor2(x: float) -> float:
 class Pipeline:
     """The companion's estimation-free chain: guidance -> control -> allocation."""
 
+    monitored = True    # the runtime's control monitor (companion/monitor.py) watches what it does
+
     def __init__(self, model_vehicle: Vehicle | IdentifiedVehicle, controller: Controller, mission: Mission):
         check_pairing(model_vehicle, controller)
         self.cfg, self.mission = controller, mission

@@ -68,6 +68,8 @@ class StepTestPipeline:
     |u| < 0.03 m/s, at most three times its duration), so every test starts from rest as the
     first-order fits assume."""
 
+    monitored = False   # open-loop steps track no set-point: the control monitor has nothing to judge
+
     def __init__(self, steps: list[Step], neutral: tuple[float, ...]):
         self.steps, self._neutral = steps, neutral
         self.progress = _Progress()

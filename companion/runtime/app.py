@@ -715,6 +715,8 @@ class Companion:
 
     def _watch_control(self, now: float, sp) -> None:
         """The monitor's verdict on this tick's control: faults act on the next tick."""
+        if not self.pipeline.monitored:
+            return
         error, bearing = monitor.errors(self.nav, sp)
         limited = any(v != 0 for v in self.pipeline.internal.limits.values())
         self.monitor_state, verdict = monitor.watch(
