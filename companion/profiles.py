@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 
 from companion.config.controller import Controller
 from companion.control import seed002
-from companion.control.disturbance import observe
+from companion.control.disturbance import observe, observe_with_rate, predict
 from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_smc, rate_smc
 from companion.estimation import NavEstimate
 from companion.frames import ned_to_body
@@ -40,20 +40,25 @@ class ControlInternal:
     surge_ref: float | None = None                         # reference model state (m/s)
     filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
     applied: dict[str, float] = field(default_factory=dict)   # from the allocator, previous tick
-    observers: dict[str, tuple[float, float]] = field(default_factory=dict)  # loop -> (d estimate, last x)
+    observers: dict[str, tuple[float, float, float | None]] = field(default_factory=dict)  # loop -> (d, d rate, last x)
 
 
 DOB = "dob"
 
 
-def _disturbance(name: str, law: str, bandwidth_rad_s: float, x: float, model_rate: float, internal: ControlInternal,
-                 dt: float, store: dict[str, tuple[float, float]]) -> float:
-    """The observer's estimate for one loop (0 for the seed laws); ``model_rate`` = f(x) + b u_applied."""
-    if law != DOB:
+def _disturbance(name: str, g, x: float, model_rate: float, internal: ControlInternal, dt: float,
+                 store: dict[str, tuple[float, float, float]]) -> float:
+    """The observer's estimate for one loop (0 for the seed laws); ``model_rate`` = f(x) + b u_applied;
+    ``g``: the loop's gains (law, observer bandwidth and order)."""
+    if g.law != DOB:
         return 0.0
-    d, x_prev = internal.observers.get(name, (0.0, None))
-    d = observe(d, x, x_prev, model_rate, dt, bandwidth_rad_s)
-    store[name] = (d, x)
+    d, rate, x_prev = internal.observers.get(name, (0.0, 0.0, None))
+    if g.observer_order == 2:   # follows a disturbance that changes (wave groups), predicted a tick ahead
+        d, rate = observe_with_rate(d, rate, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
+        store[name] = (d, rate, x)
+        return predict(d, rate, dt)
+    d = observe(d, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
+    store[name] = (d, 0.0, x)
     return d
 
 
@@ -116,7 +121,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     surge_ref = None
     x_cmd = y_cmd = n_cmd = k_cmd = 0.0
     dofs: list[str] = []
-    obs: dict[str, tuple[float, float]] = {}
+    obs: dict[str, tuple[float, float, float | None]] = {}
     applied = internal.applied
     a_x, a_y, a_n = applied.get("X", 0.0), applied.get("Y", 0.0), applied.get("N", 0.0)
     if profile == "station-keeping" and sp.hold_north_m is not None:
@@ -126,7 +131,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         g = cfg.station.along
         uf = _filtered("along", u, g.measurement_filter_s, internal, dt, filt)
         f_x = m.surge_terms(uf, v, r) / m.m11
-        d_x = _disturbance("along", g.law, g.observer_bandwidth_rad_s, uf, f_x + a_x / m.m11, internal, dt, obs)
+        d_x = _disturbance("along", g, uf, f_x + a_x / m.m11, internal, dt, obs)
         # dob: the hull's own damping is left to damp (the reference velocity is 0), not cancelled
         x_cmd, ints["along"], d = position_smc(e_x, uf, 0.0 if g.law == DOB else f_x, 1.0 / m.m11, g, ints["along"],
                                                dt, _limit(internal, "X"), d_x)
@@ -135,7 +140,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         g = cfg.station.lateral
         vf = _filtered("lateral", v, g.measurement_filter_s, internal, dt, filt)
         f_y = m.t2 * m.sway_terms(uf, vf, r) + m.t3 * m.yaw_terms(uf, vf, r)
-        d_y = _disturbance("lateral", g.law, g.observer_bandwidth_rad_s, vf, f_y + m.t2 * a_y + m.t3 * a_n,
+        d_y = _disturbance("lateral", g, vf, f_y + m.t2 * a_y + m.t3 * a_n,
                            internal, dt, obs)
         y_cmd, ints["lateral"], d = position_smc(e_y, vf, 0.0 if g.law == DOB else f_y, m.t2, g, ints["lateral"], dt,
                                                  _limit(internal, "Y"), d_y)
@@ -148,7 +153,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
         surge_ref = ref
         f = m.surge_terms(uf, v, r) / m.m11
-        d_u = _disturbance("surge", g.law, g.observer_bandwidth_rad_s, uf, f + a_x / m.m11, internal, dt, obs)
+        d_u = _disturbance("surge", g, uf, f + a_x / m.m11, internal, dt, obs)
         if g.law == DOB:  # the model on the reference: feed-forward, no feedback of the measurement through it
             f = m.surge_terms(ref, v, r) / m.m11
         x_cmd, ints["surge"], d = rate_smc(uf, ref, f, 1.0 / m.m11, g, ints["surge"], dt, x_d_dot=ref_dot,
@@ -161,7 +166,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         g = cfg.yaw_rate
         r = _filtered("yaw_rate", r, g.measurement_filter_s, internal, dt, filt)
         f = m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r)
-        d_r = _disturbance("yaw_rate", g.law, g.observer_bandwidth_rad_s, r, f + m.t5 * a_n + m.t4 * a_y,
+        d_r = _disturbance("yaw_rate", g, r, f + m.t5 * a_n + m.t4 * a_y,
                            internal, dt, obs)
         if g.law == DOB:
             f = m.t4 * m.sway_terms(u, v, r_d) + m.t5 * m.yaw_terms(u, v, r_d)
@@ -174,7 +179,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     if profile == "surge-roll" and sp.roll_rate_rad_s is not None:
         g, p = cfg.roll_rate, nav.roll_rate_rad_s
         f = m.roll_terms(nav.roll_rad, p) / m.m44
-        d_p = _disturbance("roll_rate", g.law, g.observer_bandwidth_rad_s, p, f + applied.get("K", 0.0) / m.m44,
+        d_p = _disturbance("roll_rate", g, p, f + applied.get("K", 0.0) / m.m44,
                            internal, dt, obs)
         if g.law == DOB:
             f = m.roll_terms(nav.roll_rad, sp.roll_rate_rad_s) / m.m44
@@ -195,13 +200,13 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
     u, r = nav.surge_m_s, nav.yaw_rate_rad_s
     if profile == "station-keeping" and sp.hold_north_m is not None and cfg.station.law == "seed002":
         return _seed002_dps(m, cfg.station.seed002, nav, sp, internal, dt)
-    obs: dict[str, tuple[float, float]] = {}
+    obs: dict[str, tuple[float, float, float | None]] = {}
     applied = internal.applied
     if profile == "station-keeping" and sp.hold_north_m is not None:
         e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
         e_gain, tau = m.gain_and_tau("surge", -e_x)
         g = cfg.station.along
-        d_x = _disturbance("along", g.law, g.observer_bandwidth_rad_s, u,
+        d_x = _disturbance("along", g, u,
                            (e_gain * applied.get("surge", 0.0) - u) / tau, internal, dt, obs)
         gains["surge"], ints["along"], d = position_smc(e_x, u, 0.0 if g.law == DOB else -u / tau, e_gain / tau, g,
                                                         ints["along"], dt, _limit(internal, "surge"), d_x)
@@ -212,7 +217,7 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         surge_ref = ref
         g = cfg.surge
         u = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
-        d_u = _disturbance("surge", g.law, g.observer_bandwidth_rad_s, u,
+        d_u = _disturbance("surge", g, u,
                            (e_gain * applied.get("surge", 0.0) - u) / tau, internal, dt, obs)
         # dob: -ref/tau is the feed-forward; the seed law's -u/tau feeds the measured speed back
         # through 1/E, which runs away when E is underestimated (issue 11)
@@ -228,7 +233,7 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
             yaw_sign = 1.0 if r_d > 0 else -1.0
         e_gain, tau = m.gain_and_tau("yaw", yaw_sign)
         g = cfg.yaw_rate
-        d_r = _disturbance("yaw_rate", g.law, g.observer_bandwidth_rad_s, r,
+        d_r = _disturbance("yaw_rate", g, r,
                            (e_gain * applied.get("yaw", 0.0) - r) / tau, internal, dt, obs)
         gains["yaw"], ints["yaw_rate"], d = rate_smc(r, r_d, -(r_d if g.law == DOB else r) / tau, e_gain / tau, g,
                                                      ints["yaw_rate"], dt, limit=_limit(internal, "yaw"),

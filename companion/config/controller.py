@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from companion.config.schema import (ConfigError, choice, load_yaml_file, number, parse_section,
+from companion.config.schema import (ConfigError, choice, integer, load_yaml_file, number, parse_section,
                                      resolve_param_file, text)
 
 PROFILES = ("surge-heading", "surge-roll", "station-keeping", "waypoints")
@@ -40,6 +40,9 @@ class SmcGains:
     law: str = choice(LAWS, default="dob", doc=LAW_DOC)
     observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
                                              doc="dob: bandwidth of the disturbance observer")
+    observer_order: int = integer(1, 2, default=1,
+                                  doc="dob: 1 follows a steady disturbance; 2 also its rate of change (wave "
+                                      "groups), at a higher noise gain")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -68,6 +71,9 @@ class PositionSmc:
     law: str = choice(LAWS, default="dob", doc=LAW_DOC)
     observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
                                              doc="dob: bandwidth of the disturbance observer")
+    observer_order: int = integer(1, 2, default=1,
+                                  doc="dob: 1 follows a steady disturbance; 2 also its rate of change (wave "
+                                      "groups), at a higher noise gain")
 
 
 @dataclass(frozen=True, kw_only=True)

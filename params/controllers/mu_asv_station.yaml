@@ -11,10 +11,12 @@ source: >
   filter) swung the mains end to end in a ~10 s limit cycle.  Surge: eta/phi = 0.25 /s, one
   eighth of the drive's bandwidth, observer 0.3 rad/s, a 5 s reference model, 1 s wave filter.
   Position (along and across the hull): the loop s^2 (2 s + 1)(1 s + 1) + k_v s + k_p with the
-  2 s drive and a 1 s velocity (wave) filter is best damped (all roots zeta >= 0.7, slowest
-  0.13 /s) at k_v = S11/S12 = 0.15 /s and k_p = 1/S12 = 0.01 /s^2: S12 = 100, S11 = 15.  The
-  former (2 s + 1)^2 surfaces gave k_v = 1 /s, which is unstable behind the drive: in calm water
-  the mains swung +-250 us in a 15 s limit cycle (p95 1.1 m); now 0.2-0.45 m and 46-50 us std.
+  2 s drive and a 1 s velocity (wave) filter, k_v = S11/S12 = 0.17 /s and k_p = 1/S12 = 0.012 /s^2
+  (S12 = 83, S11 = 14): roots zeta >= 0.61, slowest 0.12 /s; of the sets near the best-damped
+  ones it keeps the most margin on the lossy link (p95 2.1-4.1 deg there; S12 = 100, S11 = 15:
+  7-10 deg).  The former (2 s + 1)^2 surfaces gave k_v = 1 /s, which is unstable behind the
+  drive: in calm water the mains swung +-250 us in a 15 s limit cycle (p95 1.1 m).  Demo sea,
+  three seeds: p95 0.20-0.46 m, mains std 48-52 us.
   Yaw (bow thruster, 0.3 s): held into the wind the hull is weathervane-unstable and the waves
   yaw it hard, so the rate loop keeps its authority (K = eta m33 = 15 N m, slope K/phi = 15 N m
   s/rad, as before) and a 0.3 rad/s observer takes the steady wind and wave moment; the heading
@@ -28,8 +30,8 @@ surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_
 yaw_rate: {law: dob, eta: 2.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 0.3}
 heading: {gain_per_s: 0.5, max_yaw_rate_deg_s: 20}
 station:
-  along: {law: dob, s11: 15.0, s12: 100.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
-  lateral: {law: dob, s11: 15.0, s12: 100.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
+  along: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
+  lateral: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   actuator_time_constant_s: 2.0
   thruster_dead_zone: 0.01
   lateral_weight: 0.05
