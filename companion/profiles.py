@@ -10,6 +10,7 @@ first-order models command normalised input gains for the step-test patterns.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 from companion.config.controller import Controller
@@ -113,6 +114,27 @@ def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint, ints: di
     return r_d
 
 
+def _weathervane(st, nav: NavEstimate, sp: Setpoint, force_x: float, force_y: float, internal: ControlInternal, dt: float,
+                 store: dict[str, float]) -> Setpoint:
+    """Weathervaning: a boat that pushes sideways only weakly (a bow thruster that also yaws it)
+    holds station with its bow along the force it needs, not on a fixed heading, so that the
+    strong main drive does the work whatever way wind, waves and current come from (weather-
+    optimal positioning, Fossen and Strand, Automatica 37(5), 2001).  The force that cancels the
+    observers' estimates (the weather alone: the position corrections would turn the bow with
+    every metre of error and couple heading into position) is turned to north-east and
+    low-passed over ``weathervane_time_constant_s``.  While its component across the step's own
+    heading stays under ``weathervane_min_force_n`` (what the lateral thruster holds without
+    help) the step's heading stays: the wave forces would otherwise swing the bow for nothing."""
+    c, s_ = math.cos(nav.heading_rad), math.sin(nav.heading_rad)
+    f_n, f_e = c * force_x - s_ * force_y, s_ * force_x + c * force_y
+    f_n = _filtered("weather_n", f_n, st.weathervane_time_constant_s, internal, dt, store)
+    f_e = _filtered("weather_e", f_e, st.weathervane_time_constant_s, internal, dt, store)
+    across = -math.sin(sp.heading_rad) * f_n + math.cos(sp.heading_rad) * f_e
+    if abs(across) < st.weathervane_min_force_n:
+        return sp
+    return replace(sp, heading_rad=math.atan2(f_e, f_n))
+
+
 def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     u, v, r = nav.surge_m_s, nav.sway_m_s, nav.yaw_rate_rad_s
     ints = dict(internal.integrals)
@@ -147,6 +169,9 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         _diag(diag, "lateral", d)
         diag["lateral_d"] = d_y
         dofs += ["X", "Y"]
+        if cfg.station.weathervane_time_constant_s > 0.0:   # the force that cancels the weather
+            sp = _weathervane(cfg.station, nav, sp, -m.m11 * d_x, -d_y / m.t2, internal, dt, filt)
+            diag["weather_heading"] = sp.heading_rad
     elif sp.surge_m_s is not None:
         g = cfg.surge
         uf = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)

@@ -105,6 +105,12 @@ class StationKeeping:
                                        doc="thrust commands below this share of a thruster's maximum stay neutral: "
                                            "a small command would jump the dead band on every sign change of "
                                            "the sensor noise and dither the thruster")
+    weathervane_time_constant_s: float = number(0.0, 600.0, default=0.0,
+                                                doc="station keeping with the bow along the force the position "
+                                                    "loops need (low-passed over this); 0 = hold the step's heading")
+    weathervane_min_force_n: float = number(0.0, 1e5, default=5.0,
+                                            doc="while the needed force across the step's heading is below "
+                                                "this, the step's heading stays")
     rudder_min_speed_m_s: float = number(0.0, 20.0, default=1.0,
                                          doc="the allocator takes a rudder's effect (lift ~ u|u|) at no less than "
                                              "this speed: nearly stopped, dividing a moment by u^2 would throw the "

@@ -24,6 +24,9 @@ source: >
   integral gave.  Sized for the lossy, slow link (tests: 20 % loss and 160 ms each way, p95 0.6-0.75
   m and 2.9-7.4 deg): a 1 rad/s observer or a slope of 30 N m s/rad loses the heading there
   (36-56 deg).  A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.
+  Weathervaning (weathervane_time_constant_s 20 s): the bow thruster cannot hold the hull across a
+  current (0.4 m/s on the beam: p95 56 m on a fixed heading), so once the force that cancels the
+  observers' estimates has more than 5 N across the step's heading, the bow turns along it (1.4 m).
   thruster_dead_zone 0.01: commands under 1 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise.
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}
@@ -33,6 +36,7 @@ station:
   along: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   lateral: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   actuator_time_constant_s: 2.0
+  weathervane_time_constant_s: 20.0
   thruster_dead_zone: 0.01
   lateral_weight: 0.05
 safety: {on_cannot_hold: into_wind}
