@@ -11,8 +11,9 @@ plant).  Tasks, from the demo's rows:
            slow-drive PWM std <= 60 us
   roll     (the AUV) 10 deg/s roll rate at 1.5 m/s, 60 s: steady <= 10 %, surge steady <= 3 %
 
-Speed and heading are judged on 3 s means (first-order wave motion is not controllable); the
-steady values are means over the last 25 %.  Random draws per case (seeded by the case
+Speed and heading are judged on moving means over 3 s or 1.5 wave peak periods, whichever is
+longer (first-order wave motion is not controllable); the steady values are means over the
+last 25 %.  Random draws per case (seeded by the case
 number, so a case is the same whatever runs beside it): wind 0-12 m/s from any bearing with
 gusts (std 10 % of the wind), Hs 0-0.5 m from the wind, current 0-0.5 m/s towards any bearing,
 mass +-20 %, drag +-30 %, thrust +-15 % (the plant differs, the companion's file does not),
@@ -133,6 +134,12 @@ def _mission(case: Case, spec: VehicleSpec):
     return [{"name": "station", "duration_s": STATION_S, "hold": "here", "heading_deg": case.wind_from_deg}], x0
 
 
+def mean_window_s(sea: EnvironmentConfig) -> float:
+    """The judging window: 3 s (the demo's, 1.4 peak periods at Hs 0.2 m) or 1.5 peak periods of
+    the case's own waves, whichever is longer (at Hs 0.5 m: 5.3 s)."""
+    return max(WAVE_MEAN_S, 1.5 * sea.peak_period_s) if sea.wave_hs_m > 0.0 else WAVE_MEAN_S
+
+
 def moving_mean(y: np.ndarray, n: int) -> np.ndarray:
     c = np.concatenate(([0.0], np.cumsum(y)))
     i = np.arange(len(y))
@@ -160,7 +167,7 @@ def run_case(case: Case) -> dict:
         return {**rec, "passed": False, "diverged": str(exc)}
     if not np.all(np.isfinite(tr.state)):
         return {**rec, "passed": False, "diverged": "the state is not finite"}
-    n = max(1, int(round(WAVE_MEAN_S * cfg.rate_hz)))
+    n = max(1, int(round(mean_window_s(sea) * cfg.rate_hz)))
     metrics, checks = _judge(case, spec, tr, n, model)
     return {**rec, "metrics": metrics, "checks": checks, "passed": all(checks.values())}
 
