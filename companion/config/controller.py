@@ -23,7 +23,22 @@ LAW_DOC = ("dob (the default, the safe one): the disturbance observer's estimate
 
 
 @dataclass(frozen=True, kw_only=True)
-class SmcGains:
+class LoopMeasurement:
+    """What every SMC loop shares: its law, its disturbance observer and its wave filter."""
+    law: str = choice(LAWS, default="dob", doc=LAW_DOC)
+    observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
+                                             doc="dob: bandwidth of the disturbance observer")
+    observer_order: int = integer(1, 2, default=1,
+                                  doc="dob: 1 follows a steady disturbance; 2 also its rate of change (wave "
+                                      "groups), at a higher noise gain")
+    measurement_filter_s: float = number(0.0, 60.0, default=0.0,
+                                         doc="first-order low-pass on the measured rate or velocity (0 = none): "
+                                             "a wave filter, so the loop (and slow thrusters) do not answer "
+                                             "first-order wave motion")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SmcGains(LoopMeasurement):
     """First-order SMC on a rate (S = x - x_d)."""
     eta: float = number(0.0, 1e4, default=1.0, doc="reaching rate, units of x per s")
     k: float | None = number(0.0, 1e7, default=None, doc="switching gain in output units; default from eta")
@@ -31,18 +46,9 @@ class SmcGains:
     boundary: str = choice(BOUNDARY, default="sat")
     integral_per_s: float = number(0.0, 100.0, default=0.0,
                                    doc="integral of S added to the surface (1/s); 0 = none; frozen when saturated")
-    measurement_filter_s: float = number(0.0, 60.0, default=0.0,
-                                         doc="first-order low-pass on the measured rate (0 = none): keeps the "
-                                             "loop from fighting first-order wave motion")
     reference_time_constant_s: float = number(0.0, 600.0, default=0.0,
                                               doc="first-order reference model for set-point steps (0 = raw step); "
                                                   "match it to slow actuators")
-    law: str = choice(LAWS, default="dob", doc=LAW_DOC)
-    observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
-                                             doc="dob: bandwidth of the disturbance observer")
-    observer_order: int = integer(1, 2, default=1,
-                                  doc="dob: 1 follows a steady disturbance; 2 also its rate of change (wave "
-                                      "groups), at a higher noise gain")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -56,7 +62,7 @@ class HeadingLoop:
 
 
 @dataclass(frozen=True, kw_only=True)
-class PositionSmc:
+class PositionSmc(LoopMeasurement):
     """Seed 002 eqs. (9)-(16) rebuilt: sigma = S11 e + S12 e_dot + integral(e)."""
     s11: float = number(1e-6, 1e4, default=2.0, doc="s")
     s12: float = number(1e-6, 1e4, default=2.0, doc="s^2")
@@ -65,15 +71,6 @@ class PositionSmc:
     alpha: float = number(1e-6, 1e4, default=0.5, doc="sigma/(|sigma| + alpha) boundary")
     max_speed_m_s: float = number(0.01, 20.0, default=0.5, doc="limits e_dot used in sigma far from the point")
     integral_limit_m_s: float = number(0.0, 1e4, default=20.0, doc="|integral(e)| bound, m s")
-    measurement_filter_s: float = number(0.0, 60.0, default=0.0,
-                                         doc="first-order low-pass on the measured velocity (0 = none): a wave "
-                                             "filter, so slow thrusters do not answer first-order wave motion")
-    law: str = choice(LAWS, default="dob", doc=LAW_DOC)
-    observer_bandwidth_rad_s: float = number(0.01, 100.0, default=0.5,
-                                             doc="dob: bandwidth of the disturbance observer")
-    observer_order: int = integer(1, 2, default=1,
-                                  doc="dob: 1 follows a steady disturbance; 2 also its rate of change (wave "
-                                      "groups), at a higher noise gain")
 
 
 @dataclass(frozen=True, kw_only=True)
