@@ -35,10 +35,10 @@ DEMOS = {
     },
     "touristant": {
         "controller": "touristant_surge_heading",
-        "sitl_args": ["--wind", "8,30", "--waves", "0.3"],
+        "sitl_args": ["--wind", f"5,{WIND_FROM_DEG:g}", "--waves", "0.2"],
         "steps": [
             {"name": "speed step", "duration_s": 60, "surge_m_s": 2.0, "heading_deg": 0},
-            {"name": "heading +90", "duration_s": 40, "surge_m_s": 2.0, "heading_deg": 90},
+            {"name": "heading +30", "duration_s": 40, "surge_m_s": 2.0, "heading_deg": 30},
             {"name": "heading 0", "duration_s": 40, "surge_m_s": 2.0, "heading_deg": 0},
         ],
     },
