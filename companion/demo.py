@@ -33,6 +33,15 @@ DEMOS = {
             {"name": "station keeping", "duration_s": 150, "hold": "here", "heading_deg": WIND_FROM_DEG},
         ],
     },
+    "otter": {
+        "controller": "otter_surge_heading",
+        "sitl_args": ["--wind", f"5,{WIND_FROM_DEG:g}", "--waves", "0.2"],
+        "steps": [
+            {"name": "speed step", "duration_s": 60, "surge_m_s": 1.0, "heading_deg": 0},
+            {"name": "heading +30", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 30},
+            {"name": "heading 0", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 0},
+        ],
+    },
     "touristant": {
         "controller": "touristant_surge_heading",
         "sitl_args": ["--wind", f"5,{WIND_FROM_DEG:g}", "--waves", "0.2"],
