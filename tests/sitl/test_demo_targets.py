@@ -78,3 +78,32 @@ def test_station_keeping_in_calm_water_is_no_worse_than_in_wind():
     assert hm["p95_distance_m"] <= 0.4, hm
     assert mains_std <= 60.0, mains_std      # no end-to-end swings (the seed-gain file: +-250 us)
     assert np.ptp(tr.pwm[w["station keeping"]][-3000:, MAINS]) < 400.0
+
+
+@pytest.mark.parametrize("vehicle", ["touristant", "otter"])
+def test_rudder_and_skid_steer_demos_meet_every_target(vehicle):
+    """The touristant (propeller + rudder) and the otter (two propellers) on their demo missions:
+    speed step and +-30 deg heading steps in 5 m/s wind and 0.2 m waves, seed 1."""
+    spec = DEMOS[vehicle]
+    v = load_vehicle(vehicle)
+    mission = parse_mission({"name": "demo", "steps": spec["steps"]}, "test")
+    tr = run_closed_loop(v, v, load_controller(spec["controller"]), mission,
+                         EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=1, sensors=SensorNoise(),
+                         link=LinkImpairment(delay_ticks=2, seed=1))
+    t0, prev_heading, cruise = 0.0, 0.0, spec["steps"][0]["surge_m_s"]
+    for s in spec["steps"]:
+        sel = (tr.t > t0) & (tr.t <= t0 + s["duration_s"])
+        t0 += s["duration_s"]
+        if s["name"] == "speed step":
+            m = step_metrics(tr.t[sel], moving_mean(tr.t[sel], tr.state[sel, 4], WAVE_MEAN_S), 0.0, cruise,
+                             band_pct=5.0)
+            tg = TARGETS["surge m/s"]
+            assert m.overshoot_pct <= tg["overshoot_pct"] and m.settling_time_s <= tg["settling_time_s"], m
+            assert m.steady_error_pct <= tg["steady_error_pct"], m
+            continue
+        h = moving_mean(tr.t[sel], np.degrees(np.unwrap(tr.state[sel, 2])), WAVE_MEAN_S)
+        m = step_metrics(tr.t[sel], h, prev_heading, s["heading_deg"], band_abs=2.0)
+        tg = TARGETS["heading deg"]
+        assert m.overshoot_pct <= tg["overshoot_pct"] and m.settling_time_s <= tg["settling_time_s"], (s, m)
+        assert m.steady_error_pct * 30.0 / 100.0 <= tg["steady_error_deg"], (s, m)
+        prev_heading = s["heading_deg"]
