@@ -86,7 +86,7 @@ class ForceAllocator:
     """Pure apart from its model of the actuators' own state (thrust lags), which it returns."""
 
     def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
-                 dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0):
+                 dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0, fast_response_time_s: float = 0.0):
         self.vehicle = vehicle
         self.rudder_min_speed_m_s = rudder_min_speed_m_s
         self.sway_weight = sway_weight
@@ -118,6 +118,9 @@ class ForceAllocator:
         self.dead_zone = np.array([dead_zone * min(h, -l) if k == "thruster" else 0.0
                                    for k, l, h in zip(self.kinds, lo, hi)])
         self.slow = self.lags > response_time_s
+        # the fast thrusters' lead: their lag shortened to fast_response_time_s (0: left as it is)
+        self.lead = np.where(~self.slow & (self.lags > fast_response_time_s) & (fast_response_time_s > 0.0),
+                             self.lags / max(fast_response_time_s, 1e-9), 1.0)
         self.static_geometry = "rudder" not in self.kinds
         self._cache: dict = {}
         self._decay: dict = {}
@@ -190,6 +193,8 @@ class ForceAllocator:
             if fast.any():  # what the fast ones would give once the slow ones have arrived
                 u_all[fast] = self._solve(b[:, fast], w, tau - b[:, slow] @ u_all[slow], self.lo[fast], self.hi[fast],
                                           ck("fast"))
+        if self.lead.max() > 1.0:
+            u_cmd = np.clip(thrust_state + (u_cmd - thrust_state) * self.lead, self.lo, self.hi)
         u_cmd = np.where(np.abs(u_cmd) < self.dead_zone, 0.0, u_cmd)
         new_state = thrust_state + (u_cmd - thrust_state) * decay
         achieved = b @ new_state

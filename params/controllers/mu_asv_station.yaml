@@ -17,13 +17,14 @@ source: >
   7-10 deg).  The former (2 s + 1)^2 surfaces gave k_v = 1 /s, which is unstable behind the
   drive: in calm water the mains swung +-250 us in a 15 s limit cycle (p95 1.1 m).  Demo sea,
   three seeds: p95 0.20-0.46 m, mains std 48-52 us.
-  Yaw (bow thruster, 0.3 s): held into the wind the hull is weathervane-unstable and the waves
-  yaw it hard, so the rate loop keeps its authority (K = eta m33 = 15 N m, slope K/phi = 15 N m
-  s/rad, as before) and a 0.3 rad/s observer takes the steady wind and wave moment; the heading
-  loop is proportional (0.5 /s): the observer gives the integral action that the slow heading
-  integral gave.  Sized for the lossy, slow link (tests: 20 % loss and 160 ms each way, p95 0.6-0.75
-  m and 2.9-7.4 deg): a 1 rad/s observer or a slope of 30 N m s/rad loses the heading there
-  (36-56 deg).  A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.
+  Yaw (bow thruster, 0.3 s lag, led by the allocator to respond in 0.15 s: fast_response_time_s):
+  held into the wind the hull is weathervane-unstable and the waves yaw it hard, so the rate loop
+  keeps its authority (K = eta m33 = 15 N m, slope K/phi = 15 N m s/rad) and a 0.3 rad/s observer
+  takes the steady wind and wave moment; the heading loop is proportional (0.5 /s): the observer
+  gives the integral action that the former slow heading integral gave.  Sized for the lossy,
+  slow link (tests: 20 % loss and 160 ms each way): without the lead p95 2-4 deg there, with it
+  0.7-1.0 deg; a 1 rad/s observer or a slope of 30 N m s/rad loses the heading there.  A yaw-rate
+  low-pass (even 0.2 s) costs the unstable yaw loop its phase.
   Weathervaning (weathervane_time_constant_s 20 s): the bow thruster cannot hold the hull across a
   current (0.4 m/s on the beam: p95 56 m on a fixed heading), so once the force that cancels the
   observers' estimates has more than 5 N across the step's heading, the bow turns along it (1.4 m).
@@ -36,6 +37,7 @@ station:
   along: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   lateral: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   actuator_time_constant_s: 2.0
+  fast_response_time_s: 0.15
   weathervane_time_constant_s: 20.0
   thruster_dead_zone: 0.01
   lateral_weight: 0.05

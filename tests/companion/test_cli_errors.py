@@ -75,7 +75,7 @@ USAGE_CASES = [
     ("log is a file", _run(*MU, "--log", "{file}"), 2, ["is a file, not a folder"]),
     ("demo speedup 0", ["demo", "--speedup", "0"], 2, ["--speedup", "allowed 0.1 .. 100"]),
     ("demo speedup -1", ["demo", "--speedup=-1"], 2, ["allowed 0.1 .. 100"]),
-    ("demo vehicle", ["demo", "--vehicle", "otter"], 2, ["no built-in mission for otter", "mu_asv, touristant"]),
+    ("demo vehicle", ["demo", "--vehicle", "auv_2dof"], 2, ["no built-in mission for auv_2dof", "mu_asv, otter, touristant"]),
     ("vehicle name", _run("--vehicle", "mu_asvv", "--controller", "mu_asv_station"), 2,
      ["mu_asvv", "params/vehicles/", "mu_asv, mu_asv_identified, otter"]),
     ("controller name", _run("--vehicle", "mu_asv", "--controller", "station"), 2,
