@@ -71,7 +71,10 @@ def load_yaml_file(path: str | Path) -> dict:
     except UnicodeDecodeError:
         raise ConfigError(path, "<file>", "is not a text (YAML) file; give a .yaml parameter file") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(path, "<file>", f"is not valid YAML: {exc}") from exc
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(path, "<file>", f"is not valid YAML{where}: {what}; give a .yaml parameter file") from exc
     if not isinstance(data, dict):
         raise ConfigError(path, "<root>", "must be a mapping of keys to values")
     return data

@@ -26,6 +26,7 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "report.json").write_text('{"rows": [], "wall_s": 1.0}\n')
     (tmp / "picture.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 8)
     (tmp / "empty_key").write_text("\n")
+    (tmp / "markdown.yaml").write_text("# a README\n\n```\ncompanion run\n```\n")
     (tmp / "a_file").write_text("not a folder\n")
     (tmp / "empty_dir").mkdir()
     (tmp / "astern.yaml").write_text("name: astern\nsteps:\n  - {duration_s: 10, surge_m_s: -2.0, heading_deg: 0}\n")
@@ -42,7 +43,8 @@ def _files(tmp: Path) -> dict[str, str]:
                                           "file": "a_file", "empty_dir": "empty_dir", "astern": "astern.yaml",
                                           "too_fast": "too_fast.yaml", "nothing": "nothing.yaml",
                                           "mu_asv_log": "mu_asv_log", "two_things": "two_things.yaml",
-                                          "half_point": "half_point.yaml", "header_only": "header_only"}.items()}
+                                          "half_point": "half_point.yaml", "header_only": "header_only",
+                                          "markdown": "markdown.yaml"}.items()}
 
 
 def _run(*rest: str) -> list[str]:
@@ -70,6 +72,8 @@ USAGE_CASES = [
     ("identify report.json", ["identify", "{report}", "--vehicle", "mu_asv"], 2, ["is not a companion log"]),
     ("png as vehicle", _run("--vehicle", "{png}", "--controller", "mu_asv_station"), 2,
      ["is not a text (YAML) file", ".yaml"]),
+    ("markdown as vehicle", _run("--vehicle", "{markdown}", "--controller", "mu_asv_station"), 2,
+     ["is not valid YAML at line 3, column 1", "give a .yaml parameter file"]),
     ("png as controller", _run("--vehicle", "mu_asv", "--controller", "{png}"), 2, ["is not a text (YAML) file"]),
     ("log under a file", _run(*MU, "--log", "{file}/run"), 2, ["cannot create the log folder", "choose a folder"]),
     ("log is a file", _run(*MU, "--log", "{file}"), 2, ["is a file, not a folder"]),
