@@ -11,7 +11,6 @@ Both report, per DOF, whether the command was limited (+1 / -1), for anti-windup
 """
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 
@@ -19,9 +18,9 @@ import numpy as np
 
 from companion.config.identified import IdentifiedVehicle
 from companion.config.vehicle import Vehicle
-from companion.frames import KGF_N, RHO_WATER_KG_M3
-from companion.thruster_data import (PWM_HALF_RANGE_US, PWM_NEUTRAL_US, T200_MAX_FORWARD_N, T200_MAX_REVERSE_N,
-                                     T200_MAX_VOLTAGE_V, T200_PWM_US, T200_THRUST_KGF_12V)
+from companion.frames import RHO_WATER_KG_M3
+from companion.thruster_data import (PWM_HALF_RANGE_US, PWM_MAX_US, PWM_MIN_US, PWM_NEUTRAL_US, interp,
+                                     t200_curve, t200_max_thrust_n)
 
 DOFS = ("X", "Y", "N", "K")
 
@@ -45,24 +44,18 @@ class InverseCurve:
         return PWM_NEUTRAL_US
 
 
-def _interp(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
-    """Piecewise-linear, clamped at the ends (np.interp without its per-call cost)."""
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = bisect.bisect_right(xs, x)
-    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - xs[i - 1]) / (xs[i] - xs[i - 1])
+_interp = interp  # companion.thruster_data.interp: the plant's interpolation too
 
 
 def inverse_curve(actuator, voltage_v: float) -> InverseCurve:
     if actuator.curve == "t200":
-        fwd = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_FORWARD_N))
-        rev = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_REVERSE_N))
-        pos = [(p, k * KGF_N * fwd / (T200_THRUST_KGF_12V[-1] * KGF_N)) for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k > 0]
-        neg = [(p, k * KGF_N * rev / (-T200_THRUST_KGF_12V[0] * KGF_N)) for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k < 0]
-        band_hi = min(p for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k == 0 and p > 1500)
-        band_lo = max(p for p, k in zip(T200_PWM_US, T200_THRUST_KGF_12V) if k == 0 and p < 1500)
+        # the inverse of the plant's own curve (one curve, companion.thruster_data.t200_curve)
+        fwd, rev = t200_max_thrust_n(voltage_v)
+        curve = list(zip(*t200_curve(voltage_v)))
+        pos = [(p, t) for p, t in curve if t > 0]
+        neg = [(p, t) for p, t in curve if t < 0]
+        band_hi = min(p for p, t in curve if t == 0 and p > PWM_NEUTRAL_US)
+        band_lo = max(p for p, t in curve if t == 0 and p < PWM_NEUTRAL_US)
         pos_pwm, pos_t = [band_hi] + [p for p, _ in pos], [0.0] + [t for _, t in pos]
         neg_sorted = sorted(neg, key=lambda pt: pt[1])
         neg_pwm, neg_t = [p for p, _ in neg_sorted] + [band_lo], [t for _, t in neg_sorted] + [0.0]
@@ -239,7 +232,7 @@ class PatternAllocator:
     def allocate(self, gains: dict[str, float]) -> AllocationResult:
         limits = {axis: 0 if -1.0 <= g <= 1.0 else (1 if g > 1 else -1) for axis, g in gains.items()}
         offsets = tuple(float(o) for o in self.offsets_us(gains))
-        pwm = tuple(max(1100.0, min(1900.0, PWM_NEUTRAL_US + o)) for o in offsets)
+        pwm = tuple(max(PWM_MIN_US, min(PWM_MAX_US, PWM_NEUTRAL_US + o)) for o in offsets)
         applied = {axis: max(-1.0, min(1.0, g)) for axis, g in gains.items()}
         return AllocationResult(pwm, limits, offsets, (0.0, 0.0, 0.0, 0.0), applied)
 

@@ -10,43 +10,24 @@ data, so a closed-loop test checks one against the other.
 """
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
 
 from companion.config.vehicle import Actuator
-from companion.frames import KGF_N
-from companion.thruster_data import (PWM_HALF_RANGE_US, PWM_MAX_US, PWM_MIN_US, PWM_NEUTRAL_US,
-                                     T200_MAX_FORWARD_N, T200_MAX_REVERSE_N, T200_MAX_VOLTAGE_V,
-                                     T200_PWM_US, T200_THRUST_KGF_12V)
+from companion.thruster_data import PWM_HALF_RANGE_US, PWM_MAX_US, PWM_MIN_US, PWM_NEUTRAL_US, interp, t200_curve
 
 
 def thrust_table(actuator: Actuator, voltage_v: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """(pwm_us, thrust_n) breakpoints for a thruster at the given battery voltage."""
     if actuator.curve == "t200":
-        # The 12 V table's shape, each side scaled to the maximum published for the voltage
-        # (its reverse side is weaker: the forward/reverse asymmetry).
-        fwd = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_FORWARD_N))
-        rev = float(np.interp(voltage_v, T200_MAX_VOLTAGE_V, T200_MAX_REVERSE_N))
-        fwd_scale = fwd / (T200_THRUST_KGF_12V[-1] * KGF_N)
-        rev_scale = rev / (-T200_THRUST_KGF_12V[0] * KGF_N)
-        thrust = tuple(k * KGF_N * (fwd_scale if k > 0 else rev_scale) for k in T200_THRUST_KGF_12V)
-        return T200_PWM_US, thrust
+        return t200_curve(voltage_v)
     db = actuator.deadband_us
     return ((PWM_MIN_US, PWM_NEUTRAL_US - db, PWM_NEUTRAL_US + db, PWM_MAX_US),
             (-actuator.max_reverse_n, 0.0, 0.0, actuator.max_forward_n))
 
 
-def interp_scalar(x: float, xs: tuple[float, ...], ys: tuple[float, ...]) -> float:
-    """np.interp for one float, without numpy's call overhead (clamps at the ends)."""
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = bisect.bisect_right(xs, x)
-    x0, x1 = xs[i - 1], xs[i]
-    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - x0) / (x1 - x0)
+interp_scalar = interp  # np.interp for one float (companion.thruster_data.interp)
 
 
 def lag_factor(lag_s: float, dt_s: float) -> float:

@@ -24,7 +24,7 @@ from companion.config.mission import Mission, parse_mission
 from companion.config.vehicle import Vehicle
 from companion.control.seed002 import distance_smc, heading_smc
 from companion.frames import EAST, HEADING, NORTH, SURGE, YAW_RATE, wrap_pi
-from companion.thruster_data import PWM_NEUTRAL_US
+from companion.thruster_data import PWM_MAX_US, PWM_MIN_US, PWM_NEUTRAL_US
 from sitl.environment import EnvironmentConfig
 from sitl.vessel import VesselBatch
 
@@ -110,7 +110,7 @@ def run_dps_batch(plant: Vehicle, model: IdentifiedVehicle, gains: dict[str, np.
         if has_yaw:
             cmd["yaw"], sigma2 = heading_smc(psi - hold_heading, x[YAW_RATE], gains["k2"], gains["alpha2_rad_s"],
                                         gains["s21_per_s"])
-        pwm = np.clip(PWM_NEUTRAL_US + alloc.offsets_us(cmd), 1100.0, 1900.0)
+        pwm = np.clip(PWM_NEUTRAL_US + alloc.offsets_us(cmd), PWM_MIN_US, PWM_MAX_US)
         for _ in range(substeps):
             batch.step(pwm)
         x = batch.state

@@ -18,6 +18,7 @@ import numpy as np
 
 from companion.config.vehicle import Vehicle
 from companion.frames import RHO_WATER_KG_M3, STATE_SIZE
+from companion.thruster_data import PWM_HALF_RANGE_US, PWM_NEUTRAL_US
 from sitl.actuators import (interp_scalar, lag_factor, normalized_pwm, rudder_coefficients,
                             thrust_table, thruster_geometry)
 from sitl.environment import EnvironmentConfig, EnvironmentRealization, realize
@@ -168,7 +169,7 @@ class Vessel:
                 fn += gn * t
                 fk += gk * t
             elif kind == "rudder":
-                target = _clip_float((pwm_us[i] - 1500.0) / 400.0, -1.0, 1.0) * a["max"]
+                target = _clip_float((pwm_us[i] - PWM_NEUTRAL_US) / PWM_HALF_RANGE_US, -1.0, 1.0) * a["max"]
                 out[i] += _clip_float(target - out[i], -a["step"], a["step"])
                 d = out[i]
                 cx, cy, cn = a["coef"]
@@ -176,7 +177,7 @@ class Vessel:
                 ry += cy * d
                 rn += cn * d
             else:
-                cmd = _clip_float((pwm_us[i] - 1500.0) / 400.0, -1.0, 1.0) * a["max"]
+                cmd = _clip_float((pwm_us[i] - PWM_NEUTRAL_US) / PWM_HALF_RANGE_US, -1.0, 1.0) * a["max"]
                 out[i] += (cmd - out[i]) * a["lag"]
                 fk += out[i]
         return self._advance({"X": fx, "Y": fy, "N": fn, "K": fk, "rud_x": rx, "rud_y": ry, "rud_n": rn})
