@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import os
 import re
-import time
 from pathlib import Path
+
+from companion.runtime.clock import utc_stamp
 
 CSV_NAME, TLOG_NAME, LATEST = "companion.csv", "companion.tlog", "latest"
 _RUN_NAME = re.compile(r"^\d{4}-\d{2}-\d{2}T\d{2}-\d{2}-\d{2}(-\d+)?$")
@@ -21,7 +22,7 @@ def new_run_dir(base: str | Path, now: float | None = None) -> Path:
     """Create ``base/<UTC timestamp>/`` (``-2``, ``-3``... if that second is taken) and point
     ``base/latest`` at it.  Raises ``RunDirError`` with the reason when it cannot."""
     base = Path(base)
-    stamp = time.strftime("%Y-%m-%dT%H-%M-%S", time.gmtime(time.time() if now is None else now))
+    stamp = utc_stamp(now)
     try:
         if base.exists() and not base.is_dir():
             raise RunDirError(f"--log {base}: is a file, not a folder; give a folder (each run writes a "
@@ -125,3 +126,63 @@ def resolve_csv(path: str | Path) -> Path:
     if p.is_file():
         return p
     return resolve_run_dir(p) / CSV_NAME
+
+
+# ----- the per-tick CSV -------------------------------------------------------------------------
+CSV_STATE_COLS = ["t_s", "wall_s", "control", "step", "safety", "armed", "mode", "north_m", "east_m",
+                  "heading_rad", "roll_rad", "surge_m_s", "sway_m_s", "yaw_rate_rad_s", "roll_rate_rad_s",
+                  "sp_surge_m_s", "sp_heading_rad", "sp_roll_rate_rad_s", "sp_hold_north_m", "sp_hold_east_m",
+                  "attitude_age_s", "position_age_s", "heartbeat_age_s"]
+
+
+def csv_columns(actuator_names) -> list[str]:
+    from companion.profiles import LOOPS
+    diag_cols = [f"{l}_{k}" for l in LOOPS for k in ("s", "sigma", "eq", "sw", "sp")] + ["heading_sp"]
+    return CSV_STATE_COLS + diag_cols + [f"pwm_{n}" for n in actuator_names] + ["tick_us"]
+
+
+def csv_row(rec, actuator_names, wall_s: float, tick_us: float) -> dict:
+    """One ``companion.csv`` row (name -> value) from a tick's record (``runtime.app.TickRecord``)."""
+    nav, sp, now = rec.nav, rec.setpoint, rec.t_s
+    row = {"t_s": now, "wall_s": wall_s, "control": rec.control,
+           "step": sp.step_name if sp else "", "safety": rec.safety,
+           "armed": int(rec.armed), "mode": rec.mode, "north_m": nav.north_m, "east_m": nav.east_m,
+           "heading_rad": nav.heading_rad, "roll_rad": nav.roll_rad, "surge_m_s": nav.surge_m_s,
+           "sway_m_s": nav.sway_m_s, "yaw_rate_rad_s": nav.yaw_rate_rad_s, "roll_rate_rad_s": nav.roll_rate_rad_s,
+           "attitude_age_s": nav.attitude_age_s(now), "position_age_s": nav.position_age_s(now),
+           "heartbeat_age_s": rec.heartbeat_age_s, "tick_us": tick_us}
+    if sp is not None:
+        row.update(sp_surge_m_s=sp.surge_m_s, sp_heading_rad=sp.heading_rad, sp_roll_rate_rad_s=sp.roll_rate_rad_s,
+                   sp_hold_north_m=sp.hold_north_m, sp_hold_east_m=sp.hold_east_m)
+    row.update(rec.diag)
+    for n, p in zip(actuator_names, rec.pwm or ()):
+        row[f"pwm_{n}"] = p
+    return row
+
+
+def _cell(c: str, v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.6f}" if c == "wall_s" else f"{v:.6g}"
+    return str(v)
+
+
+class TickLog:
+    """``companion.csv``: one row per tick, line-buffered (readable live, a SIGKILL loses under a line)."""
+
+    def __init__(self, folder: Path, actuator_names):
+        import csv
+        folder.mkdir(parents=True, exist_ok=True)
+        self.names = tuple(actuator_names)
+        self.cols = csv_columns(self.names)
+        self._file = open(folder / CSV_NAME, "w", newline="", buffering=1)
+        self._csv = csv.writer(self._file)
+        self._csv.writerow(self.cols)
+
+    def write(self, rec, wall_s: float, tick_us: float) -> None:
+        row = csv_row(rec, self.names, wall_s, tick_us)
+        self._csv.writerow([_cell(c, row.get(c)) for c in self.cols])
+
+    def close(self) -> None:
+        self._file.close()

@@ -1,6 +1,5 @@
-"""The thin shell around the pure pieces: MAVLink link, clocks, output backends, logs, loop."""
-import os
+"""The thin shell around the pure pieces: MAVLink link, clocks, telemetry decoding, preflight,
+engage/transfer, scheduler, output backends, logs, and the ``Companion`` that wires them.
 
-# MAVLink 2 from the first frame: overrides of channels 9-18, signing and the extensions need it,
-# and pymavlink only switches on its own after it has heard a MAVLink 2 frame.
-os.environ.setdefault("MAVLINK20", "1")
+Importing it changes nothing in the process (no environment variables): the link chooses
+MAVLink 2 per connection (``link.use_mavlink2``)."""

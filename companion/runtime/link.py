@@ -5,10 +5,12 @@ from __future__ import annotations
 import logging
 import socket
 import struct
-import time
 from pathlib import Path
 
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from companion.runtime.clock import wall_clock
 
 log = logging.getLogger("companion")
 
@@ -39,18 +41,31 @@ class TlogWriter:
 
     FLUSH_S = 0.5  # a SIGKILL loses at most this much
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, clock=None):
+        self.clock = clock or wall_clock()
         self.f = open(path, "wb")
-        self._flushed = time.monotonic()
+        self._flushed = self.clock.wall()
 
     def write(self, frame: bytes) -> None:
-        self.f.write(struct.pack(">Q", int(time.time() * 1e6)) + frame)
-        if time.monotonic() - self._flushed >= self.FLUSH_S:
+        self.f.write(struct.pack(">Q", int(self.clock.unix() * 1e6)) + frame)
+        if self.clock.wall() - self._flushed >= self.FLUSH_S:
             self.f.flush()
-            self._flushed = time.monotonic()
+            self._flushed = self.clock.wall()
 
     def close(self) -> None:
         self.f.close()
+
+
+def use_mavlink2(conn):
+    """MAVLink 2 from the first frame (overrides of channels 9-18, signing and the extensions need
+    it; pymavlink's own dialect is MAVLink 1 until it hears a MAVLink 2 frame, or unless the
+    MAVLINK20 environment variable was set before it was imported): the connection's encoder
+    and parser are the v2 dialect's, chosen here instead of through the environment."""
+    conn.mav = mavlink2.MAVLink(conn, srcSystem=conn.source_system, srcComponent=conn.source_component)
+    conn.mav.robust_parsing = True
+    conn.WIRE_PROTOCOL_VERSION = mavlink2.WIRE_PROTOCOL_VERSION
+    conn.first_byte = False   # pymavlink's own switch (which sets MAVLINK20 in the environment) never runs
+    return conn
 
 
 def read_frames(conn) -> list:
@@ -77,7 +92,7 @@ def _unacked_bytes(sock) -> int | None:
         return None
 
 
-def flush_before_close(conn, timeout_s: float) -> None:
+def flush_before_close(conn, timeout_s: float, clock=None) -> None:
     """TCP: a close() with unread incoming data sends RST, and the peer drops what it has not
     read yet (the release frames, once in several runs).  So: half-close (FIN after our data),
     keep reading, and close only when the peer closed too or has acknowledged every byte and
@@ -96,9 +111,10 @@ def flush_before_close(conn, timeout_s: float) -> None:
     except OSError:
         return
     sock.setblocking(False)
-    deadline = time.monotonic() + timeout_s
+    clock = clock or wall_clock()
+    deadline = clock.wall() + timeout_s
     acked_at = None
-    while time.monotonic() < deadline:
+    while clock.wall() < deadline:
         try:
             if sock.recv(65536) == b"":
                 return  # the peer closed: it has read everything
@@ -107,10 +123,10 @@ def flush_before_close(conn, timeout_s: float) -> None:
         except OSError:
             return
         if acked_at is None and _unacked_bytes(sock) == 0:
-            acked_at = time.monotonic()
-        if acked_at is not None and time.monotonic() - acked_at >= FLUSH_GRACE_S:
+            acked_at = clock.wall()
+        if acked_at is not None and clock.wall() - acked_at >= FLUSH_GRACE_S:
             return
-        time.sleep(0.005)
+        clock.sleep(0.005)
 
 
 class AutopilotLink:
@@ -118,7 +134,7 @@ class AutopilotLink:
                  tlog: Path | None = None, signing_key: bytes | None = None):
         self.url, self.sysid, self.compid, self.clock = url, sysid, compid, clock
         self.device, self.baud = pymavlink_url(url)
-        self.tlog = TlogWriter(tlog) if tlog else None
+        self.tlog = TlogWriter(tlog, clock) if tlog else None
         self.signing_key = signing_key
         self.conn = None
         self.target_system = 1
@@ -139,8 +155,7 @@ class AutopilotLink:
                 kw["retries"] = 0
             if self.baud:
                 kw["baud"] = self.baud
-            self.conn = mavutil.mavlink_connection(self.device, **kw)
-            self.conn.mav.robust_parsing = True
+            self.conn = use_mavlink2(mavutil.mavlink_connection(self.device, **kw))
             if self.signing_key:
                 self.conn.setup_signing(self.signing_key, sign_outgoing=True)
             if self.tlog:
@@ -157,7 +172,7 @@ class AutopilotLink:
             (log.warning if self._opened_once else log.debug)("cannot open %s: %s", self.url, exc)
             self.open_error = getattr(exc, "strerror", None) or str(exc)
             self.conn = None
-            self._reopen_at = time.monotonic() + 1.0
+            self._reopen_at = self.clock.wall() + 1.0
             return False
 
     @property
@@ -168,7 +183,7 @@ class AutopilotLink:
         """Close after what was sent has reached the autopilot: the last frames are the release."""
         if self.conn is not None:
             try:
-                flush_before_close(self.conn, flush_timeout_s)
+                flush_before_close(self.conn, flush_timeout_s, self.clock)
                 self.conn.close()
             except OSError:
                 pass
@@ -186,7 +201,7 @@ class AutopilotLink:
     def poll(self) -> list:
         """Every message waiting, non-blocking; reopens a lost device after a pause."""
         if self.conn is None:
-            if time.monotonic() >= self._reopen_at:
+            if self.clock.wall() >= self._reopen_at:
                 self.open()
             return []
         stream = not self.device.startswith(("udp", "udpin", "udpout"))
@@ -230,7 +245,7 @@ class AutopilotLink:
         except (OSError, AttributeError):
             pass
         self.conn = None
-        self._reopen_at = time.monotonic() + 1.0
+        self._reopen_at = self.clock.wall() + 1.0
 
     def send(self, msg) -> None:
         if self.conn is None:
@@ -272,8 +287,7 @@ class GcsLink:
         kw = {"source_system": 255, "source_component": MAV_COMP_ID_ONBOARD_COMPUTER}
         if baud:
             kw["baud"] = baud
-        self.conn = mavutil.mavlink_connection(device, **kw)
-        self.conn.mav.robust_parsing = True
+        self.conn = use_mavlink2(mavutil.mavlink_connection(device, **kw))
 
     def poll(self) -> list:
         try:

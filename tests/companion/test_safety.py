@@ -2,7 +2,7 @@
 import math
 
 from companion import safety
-from companion.safety import COMMAND, IDLE, NEUTRAL, RELEASE, SafetyParams, SafetyState, assess, step
+from companion.safety import COMMAND, IDLE, NEUTRAL, RELEASE, Needs, Observed, SafetyParams, SafetyState, assess, step
 
 P = SafetyParams(neutral_hold_s=0.3, resume="auto", resume_holdoff_s=2.0)
 
@@ -42,17 +42,17 @@ def test_hold_policy_stays_released():
 
 
 def test_assess_lists_every_fault():
-    faults = assess(0.0, P, heartbeat_age_s=math.inf, attitude_age_s=0.9, position_age_s=2.0, needs_position=True,
-                    armed=True, mode_owned=False, gps_fix_ok=False)
+    faults = assess(P, Observed(heartbeat_age_s=math.inf, attitude_age_s=0.9, position_age_s=2.0, armed=True,
+                                mode_owned=False, gps_fix_ok=False), Needs(position=True))
     assert faults == ("autopilot heartbeat lost (never seen)", "attitude stale (0.9 s old)",
                       "position stale (2.0 s old)", "GPS fix lost", "autopilot mode not ours")
-    assert assess(0.0, P, 0.1, 0.02, 5.0, needs_position=False, armed=True, mode_owned=True) == ()
-    assert assess(0.0, P, 0.1, 0.02, 0.1, False, armed=False, mode_owned=True) == ("autopilot disarmed",)
+    assert assess(P, Observed(0.1, 0.02, 5.0, armed=True, mode_owned=True), Needs(position=False)) == ()
+    assert assess(P, Observed(0.1, 0.02, 0.1, armed=False, mode_owned=True), Needs(False)) == ("autopilot disarmed",)
 
 
 def test_pilot_takeover_releases_at_once():
     s = SafetyState("active")
-    a, s, ev = step(s, 1.0, (safety.PILOT + " (RC6 2000 us)",), P)
+    a, s, ev = step(s, 1.0, (safety.pilot_takeover("RC6 2000 us"),), P)
     assert a == RELEASE and s.state == "released" and ev[-1] == "overrides released"
 
 

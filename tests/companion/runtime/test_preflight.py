@@ -3,17 +3,12 @@ from types import SimpleNamespace
 
 import pytest
 
-from companion import firmware
-from companion.runtime.app import Companion
+from companion.runtime import preflight
 
 
 def _app(params, output="rc-override", rate_hz=50.0):
-    app = Companion.__new__(Companion)
-    app.params, app.output_name, app.period_s = dict(params), output, 1.0 / rate_hz
-    app.link = SimpleNamespace(sysid=255)
-    app._binding_problems = []
-    app.gcs_sysid = firmware.resolve_gcs_sysid(app.params)
-    return app
+    p = preflight.PreflightInput(dict(params), output, sysid=255, period_s=1.0 / rate_hz)
+    return SimpleNamespace(preflight_problems=lambda: preflight.problems(p))
 
 
 BASE = {"SYSID_MYGCS": 255, "RC_OPTIONS": 0}
