@@ -9,23 +9,26 @@ from pathlib import Path
 
 from companion import usage
 from companion.config import ConfigError
+from companion.config.loading import load_vehicle_any  # noqa: F401 (the commands and tests use it from here)
 from companion.runlog import RunDirError
 from companion.usage import EXIT_ABORTED, EXIT_REFUSED, EXIT_USAGE, UsageError
 
 
-def load_vehicle_any(path: str):
-    """A physical vehicle file, or an identified first-order one (``model: first_order``)."""
-    from companion.config.identified import parse_identified
-    from companion.config.schema import load_yaml_file
-    from companion.config.vehicle import parse_vehicle, vehicle_path
-    p = vehicle_path(path)
-    data = load_yaml_file(p)
-    if data.get("model") == "first_order":
-        return parse_identified(data, p)
-    return parse_vehicle(data, p)
-
-
 _overrun_periods = usage.overrun_periods
+
+
+def _tools(name: str):
+    """``companion demo`` and ``companion bench`` start the simulator: they live in ``smc_tools``,
+    which imports both sides; the companion itself never imports the simulator."""
+    import importlib
+    try:
+        return importlib.import_module(f"smc_tools.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name not in ("smc_tools", f"smc_tools.{name}", "sitl"):
+            raise
+        raise UsageError(f"companion {name} needs the simulator (the smc_tools and sitl packages), which this "
+                         f"install does not have: install the repository (pip install -e .) on a development "
+                         f"computer") from None
 
 
 def scaled_overrun_periods(given: float | None, base: float, clock: str, speedup: float) -> float:
@@ -165,7 +168,8 @@ def _cmd_steptest(args) -> int:
     log_dir = _new_run_dir(args.log)
     _run_info(log_dir, args, vehicle=vehicle.name, controller="steptest", mission=f"step tests {args.gains}")
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
-    pipe = StepTestPipeline(steps, tuple([1500.0] * len(vehicle.actuators)))
+    from companion.thruster_data import PWM_NEUTRAL_US
+    pipe = StepTestPipeline(steps, tuple([PWM_NEUTRAL_US] * len(vehicle.actuators)))
     app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
                     safety_params=SafetyParams.from_limits(controller.safety, resume="hold"), pipeline=pipe,
                     overrun_periods=scaled_overrun_periods(args.overrun_periods, controller.safety.overrun_periods,
@@ -230,7 +234,7 @@ def _cmd_demo(args) -> int:
     except OSError as exc:
         raise UsageError(f"--out {args.out}: cannot create the folder ({exc.strerror or exc}): choose a folder "
                          f"you can write to") from None
-    from companion.demo import run_demo
+    run_demo = _tools("demo").run_demo
     return run_demo(args)
 
 
@@ -269,7 +273,7 @@ def _check_log_csv(path: Path) -> None:
 
 
 def _cmd_bench(args) -> int:
-    from companion.bench import bench
+    bench = _tools("bench").bench
     records = bench(seconds=args.seconds)
     print(json.dumps(records, indent=1) if args.json else "\n".join(str(r) for r in records))
     return 0

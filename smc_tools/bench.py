@@ -9,15 +9,14 @@ overruns, and the companion's CPU time as a share of one core.
 from __future__ import annotations
 
 import resource
-import time
 
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle
-from companion.demo import start_sitl
 from companion.runtime.app import Companion
 from companion.runtime.clock import WallClock
 from companion.runtime.link import AutopilotLink
+from smc_tools.sitl_process import start_sitl
 
 
 def _cpu_s() -> float:
@@ -38,9 +37,9 @@ def bench(seconds: float = 10.0, rates=(50.0, 100.0)) -> list[dict]:
         try:
             app = Companion(link, clock, vehicle, controller, mission, rate_hz=rate, arm=True, set_override_timeout=True)
             app.connect()
-            cpu0, wall0 = _cpu_s(), time.monotonic()
+            cpu0, wall0 = _cpu_s(), clock.wall()
             stats = app.run(max_duration_s=seconds)
-            cpu = (_cpu_s() - cpu0) / (time.monotonic() - wall0) * 100.0
+            cpu = (_cpu_s() - cpu0) / (clock.wall() - wall0) * 100.0
             app.disarm()
         finally:
             link.close()

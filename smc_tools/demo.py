@@ -5,21 +5,20 @@ from __future__ import annotations
 
 import json
 import math
-import re
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from companion.config.controller import load_controller
+from companion.config.loading import load_vehicle_any
 from companion.config.mission import parse_mission
 from companion.metrics import hold_metrics, step_metrics
 from companion.plot import plot_log, read_log, sea_from_sitl_args
 from companion.runtime.app import Companion
 from companion.runtime.clock import VehicleClock
 from companion.runtime.link import AutopilotLink
+from smc_tools.sitl_process import start_sitl  # noqa: F401 (bench and tests use it from here too)
 
 WIND_FROM_DEG = 0.0
 DEMOS = {
@@ -52,23 +51,6 @@ DEMOS = {
         ],
     },
 }
-
-
-def start_sitl(vehicle: str, speedup: float, extra: list[str]) -> tuple[subprocess.Popen, int]:
-    proc = subprocess.Popen([sys.executable, "-m", "sitl.cli", "run", "--vehicle", vehicle, "--speedup", str(speedup),
-                             "--mavlink", "udpin:127.0.0.1:0", "--exit-after", "300", *extra],
-                            stdout=subprocess.PIPE, text=True)
-    port = None
-    for line in proc.stdout:
-        if m := re.match(r"sitl: udpin 127\.0\.0\.1:(\d+)", line):
-            port = int(m.group(1))
-        if line.startswith("sitl: ready"):
-            break
-    if port is None:
-        proc.kill()
-        raise RuntimeError("the SITL did not start")
-    return proc, port
-
 
 # Targets of issue 10 (the demo's sea: at least 5 m/s wind and 0.2 m waves).  Speed and heading
 # are judged on their mean over WAVE_MEAN_S (longer than the waves' peak period, 2.2 s at
@@ -182,16 +164,15 @@ def run_demo(args) -> int:
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from companion.cli import load_vehicle_any
     vehicle = load_vehicle_any(args.vehicle)
     controller = load_controller(spec["controller"])
     # the overrun watchdog guards a stalled loop; against a SITL at N x its periods are 1/N of
     # the wall time, so keep the boat's wall-clock budget (3 periods = 60 ms at 50 Hz)
     overrun_periods = min(100.0, controller.safety.overrun_periods * max(1.0, args.speedup))
-    mission = parse_mission({"name": f"demo {args.vehicle}", "steps": spec["steps"]}, "<built-in demo mission>")
-    t0 = time.monotonic()
-    sitl, port = start_sitl(args.vehicle, args.speedup, spec["sitl_args"])
     clock = VehicleClock(args.speedup)
+    mission = parse_mission({"name": f"demo {args.vehicle}", "steps": spec["steps"]}, "<built-in demo mission>")
+    t0 = clock.wall()
+    sitl, port = start_sitl(args.vehicle, args.speedup, spec["sitl_args"])
     link = AutopilotLink(f"udpout:127.0.0.1:{port}", clock, tlog=out / "companion.tlog")
     try:
         app = Companion(link, clock, vehicle, controller, mission, log_dir=out, arm=True,
@@ -206,7 +187,7 @@ def run_demo(args) -> int:
     rows = report(out / "companion.csv", spec["steps"], [a.name for a in vehicle.actuators])
     pngs = plot_log(out / "companion.csv", out, title=f"companion demo: {args.vehicle}, {controller.name}, "
                                                      f"{sea_from_sitl_args(spec['sitl_args'])}")
-    wall = time.monotonic() - t0
+    wall = clock.wall() - t0
     print(f"companion demo: {args.vehicle} in the SITL at {args.speedup:g}x, {' '.join(spec['sitl_args'])}, "
           f"{sum(s['duration_s'] for s in spec['steps'])} s mission in {wall:.1f} s wall")
     print_table(rows)

@@ -1,5 +1,5 @@
 """The demo's mission on the mu_asv in lockstep (seeded, simulated time), judged as the demo
-judges it (companion/demo.py: 3 s wave means, targets of issue 10), with the SITL's sensor
+judges it (smc_tools/demo.py: 3 s wave means, targets of issue 10), with the SITL's sensor
 noise through the companion's estimator and 40 ms of loop delay."""
 import math
 
@@ -9,7 +9,7 @@ import pytest
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle
-from companion.demo import DEMOS, HOLD_SETTLE_S, TARGETS, WAVE_MEAN_S, moving_mean
+from smc_tools.demo import DEMOS, HOLD_SETTLE_S, TARGETS, WAVE_MEAN_S, moving_mean
 from companion.metrics import hold_metrics, step_metrics
 from sitl.closed_loop import LinkImpairment, SensorNoise, run_closed_loop
 from sitl.environment import EnvironmentConfig
