@@ -1,10 +1,13 @@
 """Per-link telemetry scheduling in sim time: ArduPilot's stream groups and per-message intervals."""
 from __future__ import annotations
 
-# MAVLink message ids of what the SITL can send
-MSG_IDS = {"SYS_STATUS": 1, "SYSTEM_TIME": 2, "GPS_RAW_INT": 24, "ATTITUDE": 30, "ATTITUDE_QUATERNION": 31,
-           "LOCAL_POSITION_NED": 32, "GLOBAL_POSITION_INT": 33, "SERVO_OUTPUT_RAW": 36, "MISSION_CURRENT": 42,
-           "RC_CHANNELS": 65, "VFR_HUD": 74, "BATTERY_STATUS": 147, "EKF_STATUS_REPORT": 193, "HOME_POSITION": 242}
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+# MAVLink message ids of what the SITL can stream (the ids from the dialect, not a table of our own)
+MSG_IDS = {name: getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
+           for name in ("SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT", "ATTITUDE", "ATTITUDE_QUATERNION",
+                        "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "SERVO_OUTPUT_RAW", "MISSION_CURRENT",
+                        "RC_CHANNELS", "VFR_HUD", "BATTERY_STATUS", "EKF_STATUS_REPORT", "HOME_POSITION")}
 MSG_NAMES = {v: k for k, v in MSG_IDS.items()}
 
 # MAV_DATA_STREAM id -> messages
