@@ -13,7 +13,7 @@ from companion.config.schema import ConfigError
 from companion.config.vehicle import Vehicle
 from companion.estimation import NavEstimate
 from companion.guidance import MissionProgress, mission_setpoint
-from companion.profiles import ControlInternal, control
+from companion.profiles import CommandKind, ControlInternal, control
 from companion.vehicle_model import FirstOrderModel, PhysicalModel
 
 
@@ -193,12 +193,12 @@ class Pipeline:
             elif step != sp.step_index:
                 self.heading_override = None
         cmd, self.internal, diag = control(self.cfg.profile, self.model, self.cfg, nav, sp, self.internal, dt)
-        if cmd.kind == "neutral":
+        if cmd.kind is CommandKind.NEUTRAL:
             if self.thrust_state is not None:
                 _, self.thrust_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"), nav.surge_m_s,
                                                                self.thrust_state, dt)
             return sp, self.allocator.neutral(), diag
-        if cmd.kind == "force":
+        if cmd.kind is CommandKind.FORCE:
             res, self.thrust_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.thrust_state, dt)
         else:
             res = self.allocator.allocate(cmd.gains)

@@ -20,17 +20,27 @@ from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_
 from companion.estimation import NavEstimate
 from companion.frames import ned_to_body
 from companion.guidance import Setpoint
+from companion.names import NamedEnum
 from companion.vehicle_model import FirstOrderModel, PhysicalModel
 
 LOOPS = ("surge", "yaw_rate", "roll_rate", "along", "lateral", "distance_mm_s", "heading")
 
 
+class CommandKind(NamedEnum):
+    FORCE = "force"        # generalised forces tau on dofs (the allocator)
+    GAIN = "gain"          # input gains per axis (identified first-order vehicles)
+    NEUTRAL = "neutral"
+
+
 @dataclass(frozen=True)
 class Command:
-    kind: str                                   # "force", "gain" or "neutral"
+    kind: CommandKind                           # given as the enum or its value ("force", "gain", "neutral")
     tau: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     dofs: tuple[str, ...] = ()
     gains: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "kind", CommandKind(self.kind))
 
 
 @dataclass(frozen=True)

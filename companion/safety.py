@@ -16,18 +16,10 @@ import enum
 import math
 from dataclasses import dataclass, replace
 
-
-class _Named(str, enum.Enum):
-    """A string-valued enum that prints, formats and compares as its value."""
-
-    def __str__(self) -> str:
-        return self.value
-
-    def __format__(self, spec: str) -> str:
-        return format(self.value, spec)
+from companion.names import NamedEnum
 
 
-class Action(_Named):
+class Action(NamedEnum):
     COMMAND = "command"
     NEUTRAL = "neutral"
     RELEASE = "release"
@@ -37,7 +29,7 @@ class Action(_Named):
 COMMAND, NEUTRAL, RELEASE, IDLE = Action.COMMAND, Action.NEUTRAL, Action.RELEASE, Action.IDLE
 
 
-class State(_Named):
+class State(NamedEnum):
     STANDBY = "standby"
     ACTIVE = "active"
     NEUTRAL = "neutral"

@@ -11,8 +11,17 @@ from pathlib import Path
 
 from companion.config.schema import (ConfigError, choice, integer, load_yaml_file, number, parse_section,
                                      resolve_param_file, text)
+from companion.names import NamedEnum
 
-PROFILES = ("surge-heading", "surge-roll", "station-keeping", "waypoints")
+
+class Profile(NamedEnum):
+    SURGE_HEADING = "surge-heading"
+    SURGE_ROLL = "surge-roll"
+    STATION_KEEPING = "station-keeping"
+    WAYPOINTS = "waypoints"
+
+
+PROFILES = tuple(p.value for p in Profile)
 BOUNDARY = ("sat", "sigmoid")
 LAWS = ("seed", "dob")
 LAW_DOC = ("dob (the default, the safe one): the disturbance observer's estimate is cancelled in the equivalent "
@@ -168,6 +177,9 @@ class Controller:
     guidance: Guidance = field(default_factory=Guidance)
     safety: SafetyLimits = field(default_factory=SafetyLimits)
     source: str = text(default="")
+
+    def __post_init__(self):
+        object.__setattr__(self, "profile", Profile(self.profile))   # the file's string, as a type
 
 
 CONTROLLER_DIR = Path(__file__).resolve().parents[2] / "params" / "controllers"

@@ -21,7 +21,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from companion import firmware, manual, monitor, safety
-from companion.config.controller import Controller
+from companion.config.controller import Controller, Profile
 from companion.config.mission import Mission
 from companion.estimation import EstimatorParams, NavEstimate, update
 from companion.pipeline import Pipeline
@@ -42,7 +42,7 @@ log = logging.getLogger("companion")
 HEARTBEAT_STATE_MAX_AGE_S = 5.0  # the arming state and mode come only with HEARTBEAT
 RELEASE_REPEAT_S = 0.3  # vehicle seconds of repeated release frames at the end
 TRANSFER_S = engage.TRANSFER_S
-POSITION_PROFILES = ("station-keeping", "waypoints")
+POSITION_PROFILES = (Profile.STATION_KEEPING, Profile.WAYPOINTS)
 
 
 @dataclass(frozen=True)

@@ -10,13 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from companion import manual
-from companion.safety import Fault, FaultCode, _Named
+from companion.names import NamedEnum
+from companion.safety import Fault, FaultCode
 
 TRANSFER_S = 2.0  # after MANUAL -> AUTO, outputs move at most the configured slew per tick for this long
 DEFAULT_SLEW_US_PER_TICK = 10.0
 
 
-class ControlMode(_Named):
+class ControlMode(NamedEnum):
     AUTO = "AUTO"
     MANUAL = "MANUAL"
 
