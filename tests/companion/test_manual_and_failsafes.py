@@ -5,7 +5,6 @@ import signal
 import struct
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -180,51 +179,7 @@ def test_ground_station_manual_control_through_the_companion(tmp_path):
     assert "safety: stop: joystick lost" in err
 
 
-def test_link_drop_releases_and_resumes(tmp_path):
-    with SitlProcess("--param", "RC_OVERRIDE_TIME=1", vehicle="otter",
-                     endpoints=("tcpin:127.0.0.1:0", "udpin:127.0.0.1:0")) as sitl:
-        proxy = UdpProxy(sitl.udp_port)
-        proxy.start()
-        watcher = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.tcp_port}", source_system=250)
-        watcher.wait_heartbeat(timeout=5)
-        watcher.mav.command_long_send(1, 1, 511, 0, 36, 50_000, 0, 0, 0, 0, 0)
-        proc = _companion(f"udpout:127.0.0.1:{proxy.port}", tmp_path)
-        outputs = []
-        stop_reading = threading.Event()
-
-        def read():
-            while not stop_reading.is_set():
-                m = watcher.recv_match(type="SERVO_OUTPUT_RAW", blocking=True, timeout=0.2)
-                if m is not None:
-                    outputs.append((time.time(), m.servo1_raw))
-        reader = threading.Thread(target=read, daemon=True)
-        reader.start()
-        try:
-            _wait_for(lambda: _active(tmp_path), what="the companion commanding")
-            time.sleep(3.0)
-            t_drop = time.time()
-            proxy.drop = True
-            time.sleep(3.0)
-            proxy.drop = False
-            t_back = time.time()
-            time.sleep(5.0)
-        finally:
-            out, err = _stop(proc)
-            stop_reading.set()
-            reader.join(2)
-            watcher.close()
-            proxy.stop()
-    c = read_log(tmp_path / "log" / "latest" / "companion.csv")
-    released = c["wall_s"][(c["wall_s"] > t_drop) & (c["safety"] == "released")][0]
-    neutral_out = [t for t, p in outputs if t > t_drop and p == 1500]
-    resumed = c["wall_s"][(c["wall_s"] > t_back) & (c["safety"] == "active")][0]
-    driving_again = [t for t, p in outputs if t > t_back and p > 1600]
-    print(f"released {released - t_drop:.2f} s after the drop, SITL neutral after {neutral_out[0] - t_drop:.2f} s, "
-          f"resumed {resumed - t_back:.2f} s after the link returned")
-    assert released - t_drop <= 1.5
-    assert neutral_out and neutral_out[0] - t_drop <= 1.5 + 0.2   # RC_OVERRIDE_TIME 1 s after the last override
-    assert 2.0 <= resumed - t_back <= 4.0                          # auto resume after a 2 s hold-off
-    assert driving_again
+# the link drop, release and resume: test_simulated_time.py (exact latencies on simulated time)
 
 
 def test_station_keeping_under_loss_and_delay(tmp_path):
@@ -326,6 +281,7 @@ def test_pilot_switch_outranks_the_companion(tmp_path):
             pilot.close()
             out, err = _stop(proc)
     print(f"released {1000 * (released - t_switch):.0f} ms after the pilot's switch")
-    assert released - t_switch <= 0.25   # RC_CHANNELS at 10 Hz + one tick
+    assert released - t_switch <= 1.0    # a smoke test: the exact figure (RC_CHANNELS at 10 Hz + one tick)
+    #                                      is test_simulated_time.py's
     assert "pilot has taken over (RC6 2000 us)" in err
     assert c["safety"][-1] == "released"  # --resume hold: it stays out of the way

@@ -1,0 +1,142 @@
+"""The real companion and the simulated autopilot in one process, on one simulated clock.
+
+``SimWorld`` holds the SITL's ``Autopilot`` (its real MAVLink services and telemetry encoders,
+its plant) and a ``Companion`` with its real decoder, handshake, safety machine and output
+backend; MAVLink *bytes* go both ways through memory (``MemoryConn`` <-> ``MemoryLink``).
+``SimClock`` is the only clock: every sleep of the companion (its start-up waits and its loop's
+deadlines) steps the autopilot through that stretch of simulated time, so a run is exact and
+repeatable whatever else the machine is doing, and latencies are asserted to the tick.
+"""
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from companion.config.controller import load_controller
+from companion.config.mission import parse_mission
+from companion.config.vehicle import load_vehicle
+from companion.runtime.app import Companion
+from companion.runtime.clock import SimClock
+from companion.runtime.link import AutopilotLink
+from sitl.autopilot.core import Autopilot
+from sitl.endpoints import Link
+
+
+class MemoryConn:
+    """What ``AutopilotLink`` uses of a pymavlink connection, over bytes in memory."""
+
+    def __init__(self, world: "SimWorld", source_system: int, source_component: int):
+        self.world = world
+        self.source_system, self.source_component = source_system, source_component
+        self.mav = mavlink2.MAVLink(self, srcSystem=source_system, srcComponent=source_component)
+        self.mav.robust_parsing = True
+        self.inbox = bytearray()        # autopilot -> companion, not read yet
+
+    def write(self, data: bytes) -> None:   # companion -> autopilot
+        self.world.to_autopilot(bytes(data))
+
+    def recv(self, n: int = 65536) -> bytes:
+        data = bytes(self.inbox[:n])
+        del self.inbox[:n]
+        return data
+
+    def setup_signing(self, *a, **kw) -> None:
+        raise NotImplementedError("signing is tested over real sockets")
+
+    def close(self) -> None:
+        pass
+
+
+class MemoryLink(Link):
+    """The autopilot's end: what it sends goes into the companion's inbox (unless the link is cut)."""
+
+    def __init__(self, world: "SimWorld"):
+        super().__init__("memory")
+        self.world = world
+
+    def write(self, data: bytes) -> None:
+        self.world.to_companion(data)
+
+
+class MemoryAutopilotLink(AutopilotLink):
+    def __init__(self, world: "SimWorld", clock, **kw):
+        super().__init__("udpout:memory:0", clock, **kw)
+        self.world = world
+
+    def open(self) -> bool:
+        self.conn = MemoryConn(self.world, self.sysid, self.compid)
+        self.world.conn = self.conn
+        self._opened_once = True
+        return True
+
+
+class SimWorld:
+    def __init__(self, vehicle: str = "otter", controller: str = "touristant_surge_heading", steps=None,
+                 params: dict | None = None, **companion_kw):
+        self.ap = Autopilot(load_vehicle(vehicle))
+        for name, value in (params or {}).items():
+            assert self.ap.params.set(name, value), name
+        self.ap_link = MemoryLink(self)
+        self.ap.add_link(self.ap_link)
+        self.conn: MemoryConn | None = None
+        self.cut = False                    # both directions dropped (a radio out of range)
+        self.events: list = []              # (sim time, callable), fired by the autopilot's clock
+        self.outputs: list = []             # (sim time, SERVO outputs) after every physics step
+        self._to_ap = bytearray()
+        self.clock = SimClock(on_sleep=self._run_for)
+        self.link = MemoryAutopilotLink(self, self.clock)
+        mission = parse_mission({"name": "sim", "steps": steps or [
+            {"name": "run", "duration_s": 600, "surge_m_s": 1.0, "heading_deg": 0}]}, "<sim>")
+        self.app = Companion(self.link, self.clock, load_vehicle(vehicle), load_controller(controller), mission,
+                             arm=True, **companion_kw)
+        self.records: list = []
+        tick = self.app.tick
+
+        def recorded_tick():
+            rec = tick()
+            self.records.append(rec)
+            return rec
+        self.app.tick = recorded_tick
+
+    # ----- the wire ---------------------------------------------------------------------------
+    def to_autopilot(self, data: bytes) -> None:
+        if not self.cut:
+            self._to_ap += data
+
+    def to_companion(self, data: bytes) -> None:
+        if not self.cut and self.conn is not None:
+            self.conn.inbox += data
+
+    def _deliver(self) -> None:
+        if self._to_ap:
+            data, self._to_ap = bytes(self._to_ap), bytearray()
+            for m in self.ap_link.decode(data):
+                self.ap.handle(self.ap_link, m)
+
+    # ----- time -------------------------------------------------------------------------------
+    def at(self, t_s: float, action) -> None:
+        self.events.append((t_s, action))
+        self.events.sort(key=lambda e: e[0])
+
+    def _run_for(self, dt_s: float) -> None:
+        """The companion sleeps ``dt_s``: the autopilot runs its physics steps up to then."""
+        target = self.clock.t + dt_s
+        while self.ap.now_s + 1e-9 < target:
+            self._deliver()
+            while self.events and self.events[0][0] <= self.ap.now_s + 1e-9:
+                self.events.pop(0)[1]()
+            self.ap.step()
+            self.outputs.append((self.ap.now_s, tuple(self.ap.outputs)))
+        self._deliver()
+
+    def run(self, duration_s: float) -> dict:
+        self.app.connect()
+        self.t_start = self.clock.now()
+        return self.app.run(max_duration_s=duration_s)
+
+    # ----- what happened ----------------------------------------------------------------------
+    def first(self, pred, after_s: float):
+        """The first tick record after ``after_s`` that satisfies ``pred``."""
+        return next(r for r in self.records if r.t_s > after_s and pred(r))
+
+    def first_output(self, pred, after_s: float):
+        return next(t for t, o in self.outputs if t > after_s and pred(o))
