@@ -3,7 +3,9 @@
 The bundled SITL runs in real time as its own process (mu_asv, station keeping in wind and
 waves); the companion connects over UDP and drives it on the wall clock.  Reported per rate:
 tick = the work of one period (link drain and decode, estimation, safety, control,
-allocation, encoding and sending, the log row), period jitter = |actual period - nominal|,
+allocation, encoding and sending; the log row is outside it), pipeline = the pure pipeline's part
+of it (guidance, control, allocation), tick_over_pipeline = their ratio (what a slower boat
+computer keeps), period jitter = |actual period - nominal|,
 overruns, and the companion's CPU time as a share of one core.
 """
 from __future__ import annotations
@@ -48,5 +50,7 @@ def bench(seconds: float = 10.0, rates=(50.0, 100.0)) -> list[dict]:
         records.append({"rate_hz": rate,
                         "tick_us": {k: round(v, 1) for k, v in stats["tick_us"].items()},
                         "period_jitter_us": {k: round(v, 1) for k, v in stats["period_jitter_us"].items()},
-                        "overruns": stats["overruns"], "cpu_percent": round(cpu, 2), "ticks": stats["ticks"]})
+                        "overruns": stats["overruns"], "cpu_percent": round(cpu, 2), "ticks": stats["ticks"],
+                        "pipeline_us": {k: round(v, 1) for k, v in stats["pipeline_us"].items()},
+                        "tick_over_pipeline": {k: round(v, 2) for k, v in stats["tick_over_pipeline"].items()}})
     return records

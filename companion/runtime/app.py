@@ -395,7 +395,9 @@ class Companion:
         mav, tgt = (self.link.mav, self.link.target_system) if self.link.conn is not None else (None, 1)
         if action == safety.COMMAND:
             if auto:
+                t_pipe = self.clock.wall()
                 sp, pwm, diag = self.pipeline.tick(self.nav, now, self.period_s)
+                self.stats.record_pipeline(self.clock.wall() - t_pipe)
                 if self.pipeline.progress.done:
                     return self._record(now, action, alive=False, sp=sp, diag=diag)
                 pwm = self._slew(pwm)

@@ -19,6 +19,7 @@ class LoopStats:
     overruns: int = 0
     tick_us: list = field(default_factory=list)
     jitter_us: list = field(default_factory=list)
+    pipeline_us: list = field(default_factory=list)   # the pure pipeline's share of each commanding tick
     _last_start: float | None = None
 
     def record(self, start_wall: float, work_s: float) -> None:
@@ -29,12 +30,20 @@ class LoopStats:
             self.jitter_us.append(abs((start_wall - self._last_start) - self.period_s) * 1e6)
         self._last_start = start_wall
 
+    def record_pipeline(self, work_s: float) -> None:
+        if len(self.pipeline_us) < 200_000:
+            self.pipeline_us.append(work_s * 1e6)
+
     def summary(self) -> dict:
         def pct(a, q):
             return float(np.percentile(a, q)) if a else float("nan")
-        return {"ticks": self.ticks, "overruns": self.overruns,
-                "tick_us": {"median": pct(self.tick_us, 50), "p99": pct(self.tick_us, 99)},
-                "period_jitter_us": {"median": pct(self.jitter_us, 50), "p99": pct(self.jitter_us, 99)}}
+        tick = {"median": pct(self.tick_us, 50), "p99": pct(self.tick_us, 99)}
+        pipe = {"median": pct(self.pipeline_us, 50), "p99": pct(self.pipeline_us, 99)}
+        return {"ticks": self.ticks, "overruns": self.overruns, "tick_us": tick,
+                "period_jitter_us": {"median": pct(self.jitter_us, 50), "p99": pct(self.jitter_us, 99)},
+                "pipeline_us": pipe,
+                # what survives a slower computer: the tick in units of the pure pipeline
+                "tick_over_pipeline": {k: (tick[k] / pipe[k] if pipe[k] > 0 else float("nan")) for k in tick}}
 
 
 def wall_period_s(period_s: float, clock) -> float:
