@@ -18,7 +18,7 @@ from companion.control import seed002
 from companion.control.disturbance import observe, observe_with_rate, predict
 from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_smc, rate_smc
 from companion.estimation import NavEstimate
-from companion.frames import ned_to_body
+from companion.frames import ned_to_body, wrap_pi
 from companion.guidance import Setpoint
 from companion.names import NamedEnum
 from companion.vehicle_model import FirstOrderModel, PhysicalModel
@@ -124,25 +124,31 @@ def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint, ints: di
     return r_d
 
 
-def _weathervane(st, nav: NavEstimate, sp: Setpoint, force_x: float, force_y: float, internal: ControlInternal, dt: float,
+WEATHER_FORCE_FILTER_S = 2.0   # the needed force, low-passed so first-order wave forces do not turn the bow
+
+
+def _weathervane(st, sp: Setpoint, force_x: float, force_y: float, internal: ControlInternal, dt: float,
                  store: dict[str, float]) -> Setpoint:
     """Weathervaning: a boat that pushes sideways only weakly (a bow thruster that also yaws it)
-    holds station with its bow along the force it needs, not on a fixed heading, so that the
-    strong main drive does the work whatever way wind, waves and current come from (weather-
-    optimal positioning, Fossen and Strand, Automatica 37(5), 2001).  The force that cancels the
-    observers' estimates (the weather alone: the position corrections would turn the bow with
-    every metre of error and couple heading into position) is turned to north-east and
-    low-passed over ``weathervane_time_constant_s``.  While its component across the step's own
-    heading stays under ``weathervane_min_force_n`` (what the lateral thruster holds without
-    help) the step's heading stays: the wave forces would otherwise swing the bow for nothing."""
-    c, s_ = math.cos(nav.heading_rad), math.sin(nav.heading_rad)
-    f_n, f_e = c * force_x - s_ * force_y, s_ * force_x + c * force_y
-    f_n = _filtered("weather_n", f_n, st.weathervane_time_constant_s, internal, dt, store)
-    f_e = _filtered("weather_e", f_e, st.weathervane_time_constant_s, internal, dt, store)
-    across = -math.sin(sp.heading_rad) * f_n + math.cos(sp.heading_rad) * f_e
-    if abs(across) < st.weathervane_min_force_n:
-        return sp
-    return replace(sp, heading_rad=math.atan2(f_e, f_n))
+    holds station with its bow into the weather, not on a fixed heading, so that the strong main
+    drive does the work whatever way wind, waves and current come from (weather-optimal
+    positioning, Fossen and Strand, Automatica 37(5), 2001).  ``force_x, force_y``: the body-frame
+    force that cancels the observers' estimates (the weather alone: the position corrections
+    would turn the bow with every metre of error).  The held heading turns towards that force at
+    (its angle off the bow) / ``weathervane_time_constant_s``, which settles where the force is
+    dead ahead.  Pointing the bow straight at the force instead is unstable: on a long hull the
+    weather's force is mostly sideways, so it points further off than the weather itself.  While
+    the force across the bow stays under ``weathervane_min_force_n`` (what the lateral thruster
+    holds without help) the heading stays."""
+    fx = _filtered("weather_x", force_x, WEATHER_FORCE_FILTER_S, internal, dt, store)
+    fy = _filtered("weather_y", force_y, WEATHER_FORCE_FILTER_S, internal, dt, store)
+    step = float(sp.step_index)
+    held = internal.filtered.get("weather_heading") if internal.filtered.get("weather_step") == step else None
+    held = sp.heading_rad if held is None else held
+    if abs(fy) >= st.weathervane_min_force_n:
+        held = wrap_pi(held + dt * math.atan2(fy, fx) / st.weathervane_time_constant_s)
+    store["weather_heading"], store["weather_step"] = held, step
+    return replace(sp, heading_rad=held)
 
 
 def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
@@ -180,7 +186,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         diag["lateral_d"] = d_y
         dofs += ["X", "Y"]
         if cfg.station.weathervane_time_constant_s > 0.0:   # the force that cancels the weather
-            sp = _weathervane(cfg.station, nav, sp, -m.m11 * d_x, -d_y / m.t2, internal, dt, filt)
+            sp = _weathervane(cfg.station, sp, -m.m11 * d_x, -d_y / m.t2, internal, dt, filt)
             diag["weather_heading"] = sp.heading_rad
     elif sp.surge_m_s is not None:
         g = cfg.surge

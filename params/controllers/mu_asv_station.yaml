@@ -26,8 +26,11 @@ source: >
   0.7-1.0 deg; a 1 rad/s observer or a slope of 30 N m s/rad loses the heading there.  A yaw-rate
   low-pass (even 0.2 s) costs the unstable yaw loop its phase.
   Weathervaning (weathervane_time_constant_s 20 s): the bow thruster cannot hold the hull across a
-  current (0.4 m/s on the beam: p95 56 m on a fixed heading), so once the force that cancels the
-  observers' estimates has more than 5 N across the step's heading, the bow turns along it (1.4 m).
+  current (0.4 m/s on the beam: p95 55 m on a fixed heading), so once the force that cancels the
+  observers' estimates has more than 5 N across the bow, the held heading turns towards it at
+  (its angle off the bow) / 20 s (p95 4.3 m over the first 150 s, the bow 89 deg round; beam-on to
+  10 m/s wind over MAVLink: worst 5.2 m, then 1.9 m).  10 s rang (+-30 deg); pointing the bow
+  straight at the force is unstable on this long hull.
   thruster_dead_zone 0.01: commands under 1 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise.
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}

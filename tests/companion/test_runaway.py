@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
+from companion.config.controller import CONTROLLER_DIR
 from companion.config.vehicle import VEHICLE_DIR
 from tests.companion.acceptance import run_mission
 
@@ -40,19 +41,37 @@ def test_a_wrong_way_bow_thruster_spins_the_boat_and_is_stopped(tmp_path):
     assert stop_at < 30.0 and math.isfinite(stop_at)
 
 
-def test_beam_on_to_a_wind_it_cannot_hold_it_says_so_and_turns_into_the_wind(tmp_path):
-    """Issue 10: held beam-on to 10 m/s, the mu_asv (its bow thruster the only lateral force) drifted
-    34 m in 90 s and nothing said so.  Now: a WARNING within seconds of the drift passing 5 m, then
-    (mu_asv_station: on_cannot_hold into_wind) the bow turns to the hold point and the boat holds."""
-    run = run_mission(tmp_path, plant="mu_asv", model="mu_asv", controller="mu_asv_station",
-                      steps=[{"name": "hold", "duration_s": 150, "hold": "here", "heading_deg": 90}],
-                      sitl_args=("--wind", "10,0"))
-    assert run.returncode == 0, run.stderr
-    assert "cannot hold: " in run.stderr and "m off the point with the actuators at their limit" in run.stderr
-    log = run.log
+BEAM_ON = [{"name": "hold", "duration_s": 150, "hold": "here", "heading_deg": 90}]
+
+
+def _fixed_heading_station(tmp_path):
+    """mu_asv_station without weathervaning: the step's heading is held whatever the weather."""
+    data = yaml.safe_load((CONTROLLER_DIR / "mu_asv_station.yaml").read_text())
+    data["station"]["weathervane_time_constant_s"] = 0.0
+    path = tmp_path / "mu_asv_station_fixed_heading.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+def _drift(log):
     t = log["t_s"] - log["t_s"][0]
     d = np.hypot(log["north_m"] - log["sp_hold_north_m"].astype(float),
                  log["east_m"] - log["sp_hold_east_m"].astype(float))
+    hdg = np.degrees(log["heading_rad"])
+    return t, d, hdg
+
+
+def test_beam_on_to_a_wind_it_cannot_hold_it_says_so_and_turns_into_the_wind(tmp_path):
+    """Issue 10: held beam-on to 10 m/s, the mu_asv (its bow thruster the only lateral force) drifted
+    34 m in 90 s and nothing said so.  On a fixed heading (weathervaning off): a WARNING within
+    seconds of the drift passing 5 m, then (on_cannot_hold into_wind) the bow turns to the hold point
+    and the boat holds."""
+    run = run_mission(tmp_path, plant="mu_asv", model="mu_asv", controller=_fixed_heading_station(tmp_path),
+                      steps=BEAM_ON, sitl_args=("--wind", "10,0"))
+    assert run.returncode == 0, run.stderr
+    assert "cannot hold: " in run.stderr and "m off the point with the actuators at their limit" in run.stderr
+    log = run.log
+    t, d, hdg = _drift(log)
     sp_hdg = np.degrees(log["sp_heading_rad"].astype(float))
     turned = np.where(np.abs(sp_hdg - 90.0) > 1.0)[0]
     assert len(turned), "the heading set-point never left 90 deg"
@@ -61,7 +80,20 @@ def test_beam_on_to_a_wind_it_cannot_hold_it_says_so_and_turns_into_the_wind(tmp
     print(f"5 m off at {first_5m:.1f} s, into the weather at {t_turn:.1f} s, worst {d.max():.1f} m, "
           f"last 30 s p95 {np.percentile(d[t > t[-1] - 30], 95):.2f} m")
     assert t_turn - first_5m <= 8.0          # cannot_hold_s (5 s) of growth, then the warning
-    hdg = np.degrees(log["heading_rad"])
     tail = t > t[-1] - 30.0
     assert np.percentile(np.abs((hdg[tail] + 180) % 360 - 180), 95) < 30.0   # bow to the wind (from 0 deg)
     assert d[-1] < d.max() and np.percentile(d[tail], 95) < 0.8 * d.max()    # no longer drifting away
+
+
+def test_beam_on_with_weathervaning_it_turns_into_the_wind_by_itself(tmp_path):
+    """The shipped mu_asv_station weathervanes: the cross force passes 5 N, the bow turns into the wind
+    before the drift reaches the monitor's 5 m, and the boat holds."""
+    run = run_mission(tmp_path, plant="mu_asv", model="mu_asv", controller="mu_asv_station", steps=BEAM_ON,
+                      sitl_args=("--wind", "10,0"))
+    assert run.returncode == 0, run.stderr
+    t, d, hdg = _drift(run.log)
+    tail = t > t[-1] - 30.0
+    print(f"worst {d.max():.1f} m, last 30 s p95 {np.percentile(d[tail], 95):.2f} m")
+    assert d.max() < 8.0                                                      # measured 5.2 m
+    assert np.percentile(np.abs((hdg[tail] + 180) % 360 - 180), 95) < 30.0   # bow to the wind (from 0 deg)
+    assert np.percentile(d[tail], 95) < 3.0                                   # measured 1.9 m
