@@ -228,6 +228,26 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _cmd_init(args) -> int:
+    from companion.initfile import InitRefused, LayoutError, run_init
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise UsageError(f"--out {args.out} exists: give another path, or --force to overwrite it")
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {args.out}: no folder {out.parent}: create it first")
+    try:
+        text = run_init(args.connect, out, args.name, args.sysid)
+    except (InitRefused, LayoutError) as exc:
+        print(f"companion init: refused: {exc}", file=sys.stderr)
+        return EXIT_REFUSED
+    except OSError as exc:
+        raise UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc}): choose a writable path") from None
+    layout = next(line.split(": ", 1)[1] for line in text.splitlines() if line.startswith("layout: "))
+    checks = sum(1 for line in text.splitlines() if line.startswith("  - \""))
+    print(f"wrote {out}: {layout} layout, {checks} field(s) to check (see its check: list)")
+    return 0
+
+
 def _cmd_demo(args) -> int:
     try:
         Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -330,7 +350,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help="show the Python traceback of an error")
     parser = usage.OneLineParser(prog="companion", description="Sliding-mode companion autopilot for small boats",
                                  parents=[common])
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{run,steptest,identify,demo,plot,bench}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{init,run,steptest,identify,demo,plot,bench}")
+    p = sub.add_parser("init", help="read the autopilot's outputs and write a vehicle file skeleton", parents=[common])
+    p.add_argument("--connect", required=True, type=usage.connect_url)
+    p.add_argument("--out", required=True, help="the vehicle file to write (an identified-vehicle skeleton)")
+    p.add_argument("--name", help="the vehicle's name (default: the file's stem)")
+    p.add_argument("--sysid", type=usage.sysid, default=255)
+    p.add_argument("--force", action="store_true", help="overwrite --out")
+    p.set_defaults(func=_cmd_init)
     p = sub.add_parser("run", help="drive the vehicle", parents=[common])
     add_run_arguments(p)
     p.set_defaults(func=_cmd_run)

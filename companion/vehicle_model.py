@@ -78,4 +78,36 @@ class FirstOrderModel:
         return axis.e_negative_per_gain, axis.tau_negative_s
 
     def gain_and_tau(self, axis_name: str, command_sign: float) -> tuple[float, float]:
-        return self._axis_params(getattr(self.vehicle, axis_name), command_sign)
+        """E per gain and tau for a command of this sign.  With an ``e_curve`` (ahead only), the
+        argument's size is read as the rate asked for (the surge loop passes its set-point
+        speed): E is the curve's at the gain that gives that rate, so the feed-forward
+        rate / E lands on the step-tested input for that speed."""
+        axis = getattr(self.vehicle, axis_name)
+        e, tau = self._axis_params(axis, command_sign)
+        if command_sign > 0 and axis.e_curve:
+            e = e_for_rate(tuple((p.gain, p.e_per_gain) for p in axis.e_curve), command_sign)
+        return e, tau
+
+
+# below the lowest tested gain the curve goes on as rate ~ sqrt(gain) (quadratic drag), which
+# makes E grow without bound as the rate goes to 0: held at this multiple of the lowest point's E
+E_BELOW_CURVE_MAX_FACTOR = 2.0
+
+
+def e_for_rate(curve: tuple[tuple[float, float], ...], rate: float) -> float:
+    """E per gain at the input gain g where g E(g) = rate.  The steady rate g E(g) is
+    interpolated linearly between the tested gains (ascending; kept non-decreasing, so one
+    gain answers each rate), goes like sqrt(g) below the first (quadratic drag), and E is held
+    beyond the last.  Pure."""
+    gains = [g for g, _ in curve]
+    rates: list[float] = []
+    for g, e in curve:
+        rates.append(max(g * e, rates[-1] if rates else 0.0))
+    g0, e0 = curve[0]
+    if rate <= rates[0]:
+        g = g0 * (rate / rates[0]) ** 2
+        return min(E_BELOW_CURVE_MAX_FACTOR * e0, rate / g) if g > 0 else E_BELOW_CURVE_MAX_FACTOR * e0
+    for ga, gb, ra, rb in zip(gains, gains[1:], rates, rates[1:]):
+        if rate <= rb and rb > ra:
+            return rate / (ga + (rate - ra) / (rb - ra) * (gb - ga))
+    return curve[-1][1]

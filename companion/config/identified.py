@@ -19,6 +19,16 @@ class PatternEntry:
 
 
 @dataclass(frozen=True, kw_only=True)
+class CurvePoint:
+    gain: float = number(1e-6, 1.0, doc="input gain of one surge step")
+    e_per_gain: float = number(1e-6, 1e6, doc="steady rate / gain at that step, m/s or rad/s")
+
+
+LAYOUTS = ("rudder_throttle", "differential", "mains_lateral", "vectored", "throttle_only")
+YAW_BY = ("rudder", "differential", "lateral")
+
+
+@dataclass(frozen=True, kw_only=True)
 class FirstOrderAxis:
     e_positive_per_gain: float = number(1e-6, 1e6, doc="steady rate per unit gain, m/s or rad/s")
     tau_positive_s: float = number(1e-3, 1e4)
@@ -26,6 +36,12 @@ class FirstOrderAxis:
     tau_negative_s: float = number(1e-3, 1e4)
     pattern: tuple[PatternEntry, ...] = ()
     fit_r_squared: float = number(0.0, 1.0, default=0.0)
+    # optional (issue 11): E per gain at each step-tested gain, ascending.  A hull's speed goes
+    # like sqrt(thrust), so E per gain falls with the gain and one average is wrong at every speed
+    e_curve: tuple[CurvePoint, ...] = ()
+    by: str = choice(YAW_BY + ("",), default="", doc="yaw only: what turns the boat")
+    surge_gain: float = number(0.0, 1.0, default=0.0,
+                               doc="yaw only: the surge gain held while yaw was identified (a rudder needs way on)")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,12 +61,64 @@ class IdentifiedVehicle:
     surge: FirstOrderAxis
     yaw: FirstOrderAxis | None = None
     source: str = text(default="")
+    layout: str = choice(LAYOUTS + ("",), default="")
+    check: tuple[str, ...] = text(default=())
 
 
-def parse_identified(data: dict, file: str | Path) -> IdentifiedVehicle:
-    v = parse_section(IdentifiedVehicle, data, file)
+@dataclass(frozen=True, kw_only=True)
+class LayoutAxis:
+    """What ``companion init`` knows of an axis before any step test: which actuators move it."""
+    pattern: tuple[PatternEntry, ...]
+    by: str = choice(YAW_BY + ("",), default="")
+
+
+@dataclass(frozen=True, kw_only=True)
+class VehicleLayout:
+    """``companion init``'s skeleton: the actuators and their patterns, no hull numbers.  The
+    step tests run from it; ``identify`` turns it into an ``IdentifiedVehicle``."""
+    name: str = text()
+    description: str = text(default="")
+    frame: str = choice(("boat", "sub"))
+    model: str = choice(("first_order",))
+    layout: str = choice(LAYOUTS)
+    actuators: tuple[IdentifiedActuator, ...]
+    surge: LayoutAxis
+    yaw: LayoutAxis | None = None
+    roll: LayoutAxis | None = None
+    check: tuple[str, ...] = text(default=())
+    source: str = text(default="")
+
+
+def is_skeleton(data: dict) -> bool:
+    """An init file: its surge axis has a pattern and no identified E yet."""
+    surge = data.get("surge") if isinstance(data, dict) else None
+    return isinstance(surge, dict) and "e_positive_per_gain" not in surge
+
+
+def parse_layout(data: dict, file: str | Path) -> VehicleLayout:
+    """An init skeleton, or the layout part of an identified file (so step tests can be re-run)."""
+    if not is_skeleton(data):
+        v = parse_identified(data, file)
+        axis = lambda a: None if a is None else LayoutAxis(pattern=a.pattern, by=a.by)  # noqa: E731
+        return VehicleLayout(name=v.name, description=v.description, frame=v.frame, model=v.model,
+                             layout=v.layout or _guess_layout(v), actuators=v.actuators, surge=axis(v.surge),
+                             yaw=axis(v.yaw), check=v.check, source=v.source)
+    lay = parse_section(VehicleLayout, data, file)
+    _check_patterns(lay, file, ("surge", "yaw", "roll"))
+    return lay
+
+
+def _guess_layout(v: IdentifiedVehicle) -> str:
+    """Files identified before init existed (mu_asv_identified: mains + a bow thruster)."""
+    if v.yaw is None:
+        return "throttle_only"
+    return "mains_lateral" if not {p.actuator for p in v.yaw.pattern} & {p.actuator for p in v.surge.pattern} \
+        else "differential"
+
+
+def _check_patterns(v, file, axes) -> None:
     names = {a.name for a in v.actuators}
-    for axis_name in ("surge", "yaw"):
+    for axis_name in axes:
         axis = getattr(v, axis_name)
         if axis is None:
             continue
@@ -58,8 +126,23 @@ def parse_identified(data: dict, file: str | Path) -> IdentifiedVehicle:
             if p.actuator not in names:
                 raise ConfigError(file, f"{axis_name}.pattern[{i}].actuator",
                                   f"{p.actuator!r} is not an actuator; allowed: {', '.join(sorted(names))}")
+
+
+def parse_identified(data: dict, file: str | Path) -> IdentifiedVehicle:
+    if is_skeleton(data):
+        raise ConfigError(file, "surge", "has no identified E yet (a companion init skeleton): run companion "
+                                         "steptest and companion identify on it first")
+    v = parse_section(IdentifiedVehicle, data, file)
+    _check_patterns(v, file, ("surge", "yaw"))
+    gains = [p.gain for p in v.surge.e_curve]
+    if gains != sorted(gains) or len(set(gains)) != len(gains):
+        raise ConfigError(file, "surge.e_curve", f"gains must be ascending and distinct, got {gains}")
     return v
 
 
 def load_identified(path: str | Path) -> IdentifiedVehicle:
     return parse_identified(load_yaml_file(path), path)
+
+
+def load_layout(path: str | Path) -> VehicleLayout:
+    return parse_layout(load_yaml_file(path), path)

@@ -1,0 +1,96 @@
+"""``companion init --connect URL --out FILE``: read the autopilot's frame, outputs and MOT_
+parameters and write the identified-vehicle skeleton for the layout found (the decisions are
+``companion.layout``'s; this is the shell: the link, PARAM_REQUEST_LIST, the file)."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+
+from companion.layout import LayoutError, detect, relevant_params, skeleton_text
+from companion.runtime.link import MAV_COMP_ID_ONBOARD_COMPUTER, pymavlink_url
+
+HEARTBEAT_WAIT_S = 30.0
+PARAM_QUIET_S = 2.0          # no PARAM_VALUE for this long: ask the missing ones by index
+PARAM_TOTAL_S = 120.0        # a 57600-baud telemetry radio needs ~60 s for Rover's ~1200 parameters
+SUB_TYPES = (mavutil.mavlink.MAV_TYPE_SUBMARINE,)
+ROVER_TYPES = (mavutil.mavlink.MAV_TYPE_SURFACE_BOAT, mavutil.mavlink.MAV_TYPE_GROUND_ROVER)
+
+
+class InitRefused(Exception):
+    """No autopilot, or not one init knows: exit 3 with this line."""
+
+
+def read_parameters(url: str, sysid: int = 255, heartbeat_wait_s: float = HEARTBEAT_WAIT_S,
+                    total_s: float = PARAM_TOTAL_S) -> tuple[dict[str, float], str, str]:
+    """Every parameter (PARAM_REQUEST_LIST, then the gaps by index); the vehicle type (rover or
+    sub) and a firmware description from the HEARTBEAT."""
+    device, baud = pymavlink_url(url)
+    kw = {"baud": baud} if baud else {}
+    try:
+        conn = mavutil.mavlink_connection(device, source_system=sysid, source_component=MAV_COMP_ID_ONBOARD_COMPUTER,
+                                          autoreconnect=False, retries=0, **kw)
+    except OSError as exc:
+        raise InitRefused(f"cannot open {url}: {exc.strerror or exc}") from None
+    try:
+        hb = None
+        deadline = time.monotonic() + heartbeat_wait_s
+        while time.monotonic() < deadline and hb is None:
+            # a udpin link learns its peer from the first frame; our heartbeat makes a udpout peer talk
+            conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavutil.mavlink.MAV_AUTOPILOT_INVALID,
+                                    0, 0, 0)
+            m = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=1.0)
+            if m is not None and m.get_srcComponent() == 1 and m.autopilot == mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+                hb = m
+        if hb is None:
+            raise InitRefused(f"no ArduPilot HEARTBEAT on {url} in {heartbeat_wait_s:g} s: check the link and the baud rate")
+        if hb.type in SUB_TYPES:
+            vehicle_type, fw = "sub", "ArduSub"
+        elif hb.type in ROVER_TYPES:
+            vehicle_type, fw = "rover", "ArduPilot Rover"
+        else:
+            raise InitRefused(f"the autopilot is MAV_TYPE {hb.type}, not a Rover boat (11) or ArduSub (12): init knows "
+                              f"boats and subs")
+        tgt = hb.get_srcSystem()
+        params: dict[str, float] = {}
+        by_index: set[int] = set()
+        count = None
+        conn.mav.param_request_list_send(tgt, 1)
+        last = time.monotonic()
+        end = last + total_s
+        while time.monotonic() < end:
+            m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+            now = time.monotonic()
+            if m is not None and m.get_srcSystem() == tgt:
+                params[m.param_id] = float(m.param_value)
+                count = m.param_count
+                if 0 <= m.param_index < 65535:
+                    by_index.add(m.param_index)
+                last = now
+            if count is not None and len(by_index) >= count:
+                break
+            if now - last > PARAM_QUIET_S:
+                if count is None:
+                    conn.mav.param_request_list_send(tgt, 1)
+                else:
+                    for i in [i for i in range(count) if i not in by_index][:20]:
+                        conn.mav.param_request_read_send(tgt, 1, b"", i)
+                last = now
+        if not params:
+            raise InitRefused(f"the autopilot on {url} sent no parameters in {total_s:g} s")
+        return params, vehicle_type, fw
+    finally:
+        conn.close()
+
+
+def run_init(url: str, out: Path, name: str | None, sysid: int = 255) -> str:
+    """Read, detect, write; the text written.  InitRefused / LayoutError on the autopilot's side."""
+    params, vehicle_type, fw = read_parameters(url, sysid)
+    layout = detect(params, vehicle_type)
+    text = skeleton_text(layout, name or out.stem, relevant_params(params), fw)
+    out.write_text(text)
+    return text
+
+
+__all__ = ["InitRefused", "LayoutError", "read_parameters", "run_init"]
