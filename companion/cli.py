@@ -146,6 +146,16 @@ def _physical_vehicle(name: str, who: str):
     return load_vehicle(name)
 
 
+def _layout_file(name: str):
+    """An init skeleton or an identified file (its layout), or None for a physical file."""
+    from companion.config.identified import parse_layout
+    from companion.config.schema import load_yaml_file
+    from companion.config.vehicle import vehicle_path
+    p = vehicle_path(name)
+    data = load_yaml_file(p)
+    return parse_layout(data, p) if data.get("model") == "first_order" else None
+
+
 def _cmd_steptest(args) -> int:
     from companion.config.controller import Controller
     from companion.config.mission import parse_mission
@@ -157,19 +167,31 @@ def _cmd_steptest(args) -> int:
     from companion.steptest import StepTestPipeline, schedule, total_duration_s
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
     _check_clock(args)
-    vehicle = _physical_vehicle(args.vehicle, "steptest")
-    gains = args.gains
-    steps = schedule(vehicle, gains, surge_s=args.surge_s, yaw_s=args.yaw_s)
+    from companion.steptest import LayoutPlan, LayoutStepTest
+    layout = _layout_file(args.vehicle)
+    if layout is not None:   # from the init file alone: sweep first, then the gains it chose
+        vehicle = layout
+        plan = LayoutPlan(speeds_m_s=args.speeds, cruise_m_s=args.cruise_m_s, max_gain=args.max_gain,
+                          surge_s=args.surge_s or LayoutPlan.surge_s, yaw_s=args.yaw_s or LayoutPlan.yaw_s)
+        pipe = LayoutStepTest(layout, plan)
+        yaw_tests = {"lateral": 1, "rudder": 1, "differential": 2}.get(layout.yaw.by if layout.yaw else "", 0)
+        longest_s = plan.longest_s(len(pipe.sweep), yaw_tests)
+        steps = None
+    else:
+        vehicle = _physical_vehicle(args.vehicle, "steptest")
+        steps = schedule(vehicle, args.gains, surge_s=args.surge_s or 60.0, yaw_s=args.yaw_s or 15.0)
+        longest_s = total_duration_s(steps)
     # station-keeping: the tests need fresh position as well as attitude; any fault aborts (no resume)
     controller = parse_section(Controller, {"name": "steptest", "profile": "station-keeping"}, "<steptest>")
-    mission = parse_mission({"name": "steptest", "steps": [{"duration_s": total_duration_s(steps) + 1, "neutral": "yes"}]},
+    mission = parse_mission({"name": "steptest", "steps": [{"duration_s": longest_s + 1, "neutral": "yes"}]},
                             "<steptest>")
     clock = VehicleClock(args.speedup) if args.clock == "vehicle" else WallClock()
     log_dir = _new_run_dir(args.log)
     _run_info(log_dir, args, vehicle=vehicle.name, controller="steptest", mission=f"step tests {args.gains}")
     link = AutopilotLink(args.connect, clock, sysid=args.sysid, tlog=log_dir / "companion.tlog")
     from companion.thruster_data import PWM_NEUTRAL_US
-    pipe = StepTestPipeline(steps, tuple([PWM_NEUTRAL_US] * len(vehicle.actuators)))
+    if steps is not None:
+        pipe = StepTestPipeline(steps, tuple([PWM_NEUTRAL_US] * len(vehicle.actuators)))
     app = Companion(link, clock, vehicle, controller, mission, rate_hz=args.rate, log_dir=log_dir, arm=args.arm,
                     safety_params=SafetyParams.from_limits(controller.safety, resume="hold"), pipeline=pipe,
                     overrun_periods=scaled_overrun_periods(args.overrun_periods, controller.safety.overrun_periods,
@@ -184,14 +206,19 @@ def _cmd_steptest(args) -> int:
         _discard(log_dir)
         return EXIT_REFUSED
     print(f"companion steptest: logging to {log_dir}", file=sys.stderr)
-    print(f"companion steptest: {len(steps)} steps, {total_duration_s(steps):.0f} s", file=sys.stderr)
+    print(f"companion steptest: {len(steps) if steps else 'sweep, then chosen'} steps, at most {longest_s:.0f} s",
+          file=sys.stderr)
     app.run()
     link.close()
     if not pipe.progress.done:
         print(f"companion steptest: aborted ({app.stop_reason}; {'; '.join(app.safety_state.reasons)})",
               file=sys.stderr)
         return EXIT_ABORTED
-    print(json.dumps({"stop": "step tests complete", "log": str(log_dir / "companion.csv")}))
+    done = {"stop": "step tests complete", "log": str(log_dir / "companion.csv")}
+    if steps is None:
+        done.update(sweep=[[g, round(v, 3)] for g, v in pipe.sweep_points], surge_gains=list(pipe.surge_gains),
+                    cruise_gain=pipe.cruise_gain)
+    print(json.dumps(done))
     return 0
 
 
@@ -199,7 +226,8 @@ def _cmd_identify(args) -> int:
     from companion.identify import identified_vehicle, identify_log, table, write_identified
     from companion.steptest import main_and_bow_thrusters
     from companion.runlog import resolve_csv
-    vehicle = _physical_vehicle(args.vehicle, "identify")
+    layout = _layout_file(args.vehicle)
+    vehicle = layout if layout is not None else _physical_vehicle(args.vehicle, "identify")
     csv_path = resolve_csv(args.log)
     _check_log_csv(csv_path)
     with open(csv_path, newline="") as f:
@@ -213,11 +241,24 @@ def _cmd_identify(args) -> int:
         print(f"companion identify: no step tests found in {args.log}", file=sys.stderr)
         return 2
     print(table(results))
+    if layout is not None:
+        from companion.identify import identified_from_layout
+        try:
+            doc = identified_from_layout(layout, results)
+        except ValueError as exc:
+            print(f"companion identify: {exc}", file=sys.stderr)
+            return EXIT_ABORTED
+        return _write_doc(args, doc)
     acts = [{"name": a.name, "servo_function": a.servo_function} for a in vehicle.actuators]
     mains, bows = main_and_bow_thrusters(vehicle)
     names = [a.name for a in vehicle.actuators]
     doc = identified_vehicle(f"{vehicle.name}_identified", vehicle.frame, acts, [names[i] for i in mains],
                              names[bows[0]] if bows else None, results)
+    return _write_doc(args, doc)
+
+
+def _write_doc(args, doc) -> int:
+    from companion.identify import write_identified
     if args.out:
         try:
             write_identified(Path(args.out), doc)
@@ -366,8 +407,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", required=True, help="the boat's vehicle file (actuator layout)")
     p.add_argument("--gains", default=usage.gains("0.1641,0.3320,0.5"), type=usage.gains,
                    help="input gains (seed 002: 42, 85, 128 / 256)")
-    p.add_argument("--surge-s", type=usage.positive_seconds, default=60.0)
-    p.add_argument("--yaw-s", type=usage.positive_seconds, default=15.0)
+    p.add_argument("--surge-s", type=usage.positive_seconds, default=None,
+                   help="each surge step (default 60 s; 20 s from an init file)")
+    p.add_argument("--yaw-s", type=usage.positive_seconds, default=None,
+                   help="each yaw step (default 15 s; 8 s from an init file)")
+    p.add_argument("--speeds", type=usage.speeds, default=(1.0, 2.0, 3.0),
+                   help="init files: the speeds of interest, m/s (the sweep picks the gains that give them)")
+    p.add_argument("--cruise-m-s", type=usage.positive_speed, default=2.0,
+                   help="init files: the speed yaw is tested at when the boat steers by rudder or thrust difference")
+    p.add_argument("--max-gain", type=usage.gain, default=0.5, help="init files: the sweep's top input gain")
     p.add_argument("--log", required=True, help="folder: each run writes DIR/<UTC time>/, DIR/latest the newest")
     p.add_argument("--rate", type=usage.rate_hz, default=None,
                    help="10-200 Hz (default 50, slower if the autopilot serves attitude slower)")

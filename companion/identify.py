@@ -22,6 +22,7 @@ class StepResult:
     test: str          # surge, yaw_starboard, yaw_port
     input_gain: float
     fit: FirstOrderFit
+    surge_gain: float = 0.0   # yaw steps taken while moving (a rudder's): the surge gain held
 
     @property
     def e_per_gain(self) -> float:
@@ -40,7 +41,9 @@ def identify_log(path: Path) -> list[StepResult]:
         while j < len(names) and names[j] == name:
             j += 1
         if isinstance(name, str) and name.split(" ")[0] in ("surge", "yaw+", "yaw-") and j - i > 20:
-            kind, g = name.split(" ")[0], float(name.split(" ")[1])
+            words = name.split(" ")
+            kind, g = words[0], float(words[1])
+            at = float(words[3]) if len(words) >= 4 and words[2] == "at" else 0.0
             t = c["t_s"][i:j] - c["t_s"][i]
             if kind == "surge":
                 d = np.hypot(c["north_m"][i:j] - c["north_m"][i], c["east_m"][i:j] - c["east_m"][i]) * 1000.0
@@ -54,7 +57,7 @@ def identify_log(path: Path) -> list[StepResult]:
                     ts, first = np.unique(np.round(ts, 4), return_index=True)
                     keep = ts >= 0.0
                     t, r = ts[keep], r[first][keep]
-                out.append(StepResult("yaw_starboard" if sign > 0 else "yaw_port", g, fit_rate(t, sign * r)))
+                out.append(StepResult("yaw_starboard" if sign > 0 else "yaw_port", g, fit_rate(t, sign * r), at))
         i = j
     return out
 
@@ -96,6 +99,63 @@ def identified_vehicle(name: str, frame: str, actuators: list[dict], mains: list
         doc["yaw"] = {"e_positive_per_gain": round(ep, 4), "tau_positive_s": round(tp, 3),
                       "e_negative_per_gain": round(en, 4), "tau_negative_s": round(tn, 3),
                       "pattern": [{"actuator": bow, "weight": 1.0}], "fit_r_squared": round(min(r2p, r2n), 4)}
+    return doc
+
+
+def e_curve(results: list[StepResult]) -> list[dict]:
+    """Surge E per gain (m/s) at each tested gain, ascending, repeats averaged: the curve
+    ``FirstOrderModel`` interpolates (speed goes like sqrt(gain), so E per gain falls)."""
+    by_gain: dict[float, list[float]] = {}
+    for r in results:
+        if r.test == "surge" and r.fit.gain_e > 0:
+            by_gain.setdefault(round(r.input_gain, 6), []).append(r.e_per_gain / 1000.0)
+    return [{"gain": g, "e_per_gain": round(float(np.mean(es)), 4)} for g, es in sorted(by_gain.items())]
+
+
+def identified_from_layout(layout, results: list[StepResult]) -> dict:
+    """The identified file of an init skeleton's layout: its patterns, the fitted E curve and
+    tau for surge, and yaw from the steps taken while moving when there are any (a rudder's;
+    the speed the run will hold), else at rest."""
+    surge = [r for r in results if r.test == "surge"]
+    if not surge:
+        raise ValueError("identification failed: the log has no surge step")
+    curve = e_curve(results)
+    e_s = float(np.mean([r.e_per_gain for r in surge])) / 1000.0
+    tau_s = float(np.mean([r.fit.time_constant_s for r in surge]))
+    pattern = lambda axis: [{"actuator": e.actuator, "weight": e.weight} for e in axis.pattern]  # noqa: E731
+    doc = {"name": f"{layout.name}_identified" if not layout.name.endswith("_identified") else layout.name,
+           "description": f"{layout.name}, identified from step tests (seed 002 eqs. 7-8)",
+           "frame": layout.frame, "model": "first_order", "layout": layout.layout,
+           "actuators": [{"name": a.name, "servo_function": a.servo_function, "servo_channel": a.servo_channel}
+                         for a in layout.actuators],
+           "surge": {"e_positive_per_gain": round(e_s, 4), "tau_positive_s": round(tau_s, 3),
+                     "e_negative_per_gain": round(e_s, 4), "tau_negative_s": round(tau_s, 3),
+                     "pattern": pattern(layout.surge),
+                     "fit_r_squared": round(float(min(r.fit.r_squared for r in surge)), 4), "e_curve": curve}}
+    notes = ["companion identify: surge E per gain at each tested gain in e_curve (the run interpolates it "
+             "at its set-point speed), e_positive_per_gain their mean; astern surge was not step-tested and is "
+             "taken equal to ahead"]
+    yaw = [r for r in results if r.test.startswith("yaw")]
+    if layout.yaw is not None and yaw:
+        moving = [r for r in yaw if r.surge_gain > 0]
+        sel = moving or yaw
+        stb = [r for r in sel if r.test == "yaw_starboard" and r.fit.gain_e > 0]
+        port = [r for r in sel if r.test == "yaw_port" and r.fit.gain_e > 0]
+        if stb and port:
+            doc["yaw"] = {"e_positive_per_gain": round(float(np.mean([r.e_per_gain for r in stb])), 4),
+                          "tau_positive_s": round(float(np.mean([r.fit.time_constant_s for r in stb])), 3),
+                          "e_negative_per_gain": round(float(np.mean([r.e_per_gain for r in port])), 4),
+                          "tau_negative_s": round(float(np.mean([r.fit.time_constant_s for r in port])), 3),
+                          "pattern": pattern(layout.yaw), "by": layout.yaw.by,
+                          "fit_r_squared": round(float(min(r.fit.r_squared for r in stb + port)), 4)}
+            if moving:
+                doc["yaw"]["surge_gain"] = round(moving[0].surge_gain, 4)
+                notes.append(f"yaw identified at surge gain {moving[0].surge_gain:g} (the cruise speed): a rudder's "
+                             f"effect grows with speed squared, so it is weaker slower and stronger faster")
+        else:
+            notes.append("yaw: a turning direction gave no positive fit (check yaw.pattern's sign): no yaw axis")
+    doc["check"] = list(layout.check)
+    doc["source"] = "; ".join(notes)
     return doc
 
 

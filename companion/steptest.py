@@ -104,3 +104,227 @@ class StepTestPipeline:
 def total_duration_s(steps: list[Step]) -> float:
     """The longest the schedule can take (settle steps may stretch to three times their length)."""
     return math.fsum(s.duration_s * (3 if s.name == "settle" else 1) for s in steps)
+
+
+# ----- step tests from the layout alone (issue 11): sweep, chosen gains, yaw for every layout ----
+SWEEP_FIRST_GAIN = 0.0125        # 5 us: the real motorboat already does 1 m/s at 1505 us
+SWEEP_OVERSHOOT = 1.2            # the sweep stops once it passes the fastest speed of interest by 20 %
+SWEEP_MEASURE_FRACTION = 0.4     # a stair's speed: the mean over its last 40 %
+GAIN_MERGE_FRACTION = 0.1        # chosen gains closer than 10 % are one test
+SETTLE_FRACTION = 0.05           # at rest: under 5 % of the last step's top speed (or the sea's noise)
+
+
+def sweep_gains(max_gain: float, first: float = SWEEP_FIRST_GAIN) -> tuple[float, ...]:
+    """Doubling stairs from ``first`` up to ``max_gain`` (the last stair is ``max_gain``)."""
+    out, g = [], first
+    while g < max_gain * (1 - 1e-9):
+        out.append(round(g, 6))
+        g *= 2.0
+    return tuple(out) + (round(max_gain, 6),)
+
+
+def gain_for_speed(points: list[tuple[float, float]], speed_m_s: float) -> float | None:
+    """The input gain that holds ``speed_m_s`` on the sweep's (gain, steady speed) points, with
+    speed^2 linear in gain between them and through zero below the first (quadratic drag:
+    thrust ~ gain ~ speed^2).  None when the sweep never reached that speed.  Pure."""
+    pts = sorted(points)
+    speeds: list[float] = []
+    for _, v in pts:
+        speeds.append(max(v, speeds[-1] if speeds else 0.0))
+    if not pts or speed_m_s > speeds[-1]:
+        return None
+    g_prev, v_prev = 0.0, 0.0
+    for (g, _), v in zip(pts, speeds):
+        if speed_m_s <= v and v > v_prev:
+            return g_prev + (speed_m_s ** 2 - v_prev ** 2) / (v ** 2 - v_prev ** 2) * (g - g_prev)
+        g_prev, v_prev = g, v
+    return pts[-1][0]
+
+
+def choose_gains(points: list[tuple[float, float]], speeds_m_s, max_gain: float) -> tuple[float, ...]:
+    """The surge steps' input gains: one per speed of interest (the sweep's interpolation), the
+    top tested gain for a speed it never reached, merged when within 10 %.  Pure."""
+    chosen = []
+    for v in sorted(speeds_m_s):
+        g = gain_for_speed(points, v)
+        g = max(points)[0] if g is None else g
+        chosen.append(min(max_gain, max(1e-4, round(g, 4))))
+    out: list[float] = []
+    for g in sorted(chosen):
+        if not out or g > out[-1] * (1 + GAIN_MERGE_FRACTION):
+            out.append(g)
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class SeaNoise:
+    """What the boat does at rest in this sea (the test's first seconds): a settle step is over
+    when the speed and yaw rate are back inside it, not at an absolute |u| < 0.03 m/s that wind
+    never allows."""
+    surge_limit_m_s: float
+    yaw_rate_limit_rad_s: float
+
+    @classmethod
+    def from_rest(cls, surge_m_s, yaw_rate_rad_s) -> "SeaNoise":
+        """Mean |x| plus 3 standard deviations of the samples at rest, and floors for a calm sea
+        (a GPS velocity's noise, a gyro's)."""
+        def limit(x, floor):
+            x = [abs(v) for v in x] or [0.0]
+            m = math.fsum(x) / len(x)
+            sd = math.sqrt(math.fsum((v - m) ** 2 for v in x) / len(x))
+            return max(floor, m + 3.0 * sd)
+        return cls(limit(surge_m_s, QUIET_SURGE_M_S), limit(yaw_rate_rad_s, QUIET_YAW_RATE_RAD_S))
+
+    def quiet(self, surge_m_s, yaw_rate_rad_s, check_surge: bool = True, surge_floor_m_s: float = 0.0) -> bool:
+        """The windows' means inside the limits (a mean, so one wave does not end a settle).
+        ``surge_floor_m_s``: a coasting hull with quadratic drag slows like 1/t and never
+        reaches the sea's noise; a small fraction of the last step's speed is rest enough."""
+        if not surge_m_s:
+            return False
+        mu = abs(math.fsum(surge_m_s) / len(surge_m_s))
+        mr = abs(math.fsum(yaw_rate_rad_s) / len(yaw_rate_rad_s))
+        return ((mu <= max(self.surge_limit_m_s, surge_floor_m_s) or not check_surge)
+                and mr <= self.yaw_rate_limit_rad_s)
+
+
+@dataclass(frozen=True)
+class LayoutPlan:
+    """The step test's settings; durations in the autopilot's seconds."""
+    speeds_m_s: tuple[float, ...] = (1.0, 2.0, 3.0)
+    cruise_m_s: float = 2.0
+    max_gain: float = 0.5
+    yaw_gains: tuple[float, ...] = (0.2, 0.4)
+    baseline_s: float = 8.0
+    sweep_s: float = 8.0
+    surge_s: float = 20.0
+    yaw_s: float = 8.0
+    settle_min_s: float = 4.0
+    settle_max_s: float = 20.0
+    window_s: float = 2.0
+
+    def longest_s(self, n_sweep: int, yaw_tests: int) -> float:
+        """An upper bound of the whole test (every settle at its bound), for the mission's length."""
+        settle = self.settle_max_s
+        return (self.baseline_s + n_sweep * self.sweep_s + settle + len(self.speeds_m_s) * (self.surge_s + settle)
+                + yaw_tests * len(self.yaw_gains) * 2 * (self.yaw_s + settle) + 2 * settle + 10.0)
+
+
+@dataclass
+class _Segment:
+    name: str
+    kind: str                      # baseline, sweep, settle, surge, cruise, yaw
+    gains: dict                    # axis -> input gain
+    min_s: float
+    max_s: float
+
+
+class LayoutStepTest:
+    """Drop-in for ``Pipeline`` (as ``StepTestPipeline``): the step tests of any layout, from
+    the init file's patterns.  Rest at neutral (the sea's noise), a doubling sweep on the surge
+    pattern, surge steps at the gains that give ``speeds_m_s``, then yaw: by the bow thruster at
+    rest, by differential thrust at rest and at cruise, by rudder at cruise only (a rudder turns
+    nothing without way on).  Every step ends in neutral; settles end inside the sea's noise or
+    at their bound."""
+
+    monitored = False
+
+    def __init__(self, layout, plan: LayoutPlan = LayoutPlan()):
+        self.layout, self.plan = layout, plan
+        self.names = [a.name for a in layout.actuators]
+        self._neutral = tuple([PWM_NEUTRAL_US] * len(self.names))
+        self.progress = _Progress()
+        self.sweep = sweep_gains(plan.max_gain)
+        self.sweep_points: list[tuple[float, float]] = []
+        self.surge_gains: tuple[float, ...] = ()
+        self.cruise_gain: float | None = None
+        self.noise: SeaNoise | None = None
+        self.segments = [_Segment("rest", "baseline", {}, plan.baseline_s, plan.baseline_s)]
+        self.segments += [_Segment(f"sweep {g:.4f}", "sweep", {"surge": g}, plan.sweep_s, plan.sweep_s)
+                          for g in self.sweep]
+        self._index = 0
+        self._start: float | None = None
+        self._samples: list[tuple[float, float, float]] = []   # (t, u, r) of the current segment
+        self._last_top_m_s = 0.0                                 # the fastest |u| of the last driven segment
+
+    # the schedule after the sweep: pure in the sweep's points
+    def _plan_after_sweep(self) -> list[_Segment]:
+        p, lay = self.plan, self.layout
+        self.surge_gains = choose_gains(self.sweep_points, p.speeds_m_s, p.max_gain)
+        g_c = gain_for_speed(self.sweep_points, p.cruise_m_s)
+        self.cruise_gain = round(g_c if g_c is not None else max(self.sweep_points)[0], 4)
+        settle = lambda: _Segment("settle", "settle", {}, p.settle_min_s, p.settle_max_s)  # noqa: E731
+        segs = [settle()]
+        for g in self.surge_gains:
+            segs += [_Segment(f"surge {g:.4f}", "surge", {"surge": g}, p.surge_s, p.surge_s), settle()]
+        by = lay.yaw.by if lay.yaw is not None else ""
+        if by in ("lateral", "differential"):       # at rest
+            for g in p.yaw_gains:
+                for sign, label in ((1.0, "yaw+"), (-1.0, "yaw-")):
+                    segs += [_Segment(f"{label} {g:.4f}", "yaw", {"yaw": sign * g}, p.yaw_s, p.yaw_s), settle()]
+        if by in ("rudder", "differential"):        # at cruise: straight until the turn has died out
+            c = self.cruise_gain
+            for g in p.yaw_gains:
+                for sign, label in ((1.0, "yaw+"), (-1.0, "yaw-")):
+                    segs += [_Segment(f"cruise {c:.4f}", "cruise", {"surge": c}, p.settle_min_s, p.settle_max_s),
+                             _Segment(f"{label} {g:.4f} at {c:.4f}", "yaw", {"surge": c, "yaw": sign * g},
+                                      p.yaw_s, p.yaw_s)]
+            segs.append(settle())
+        return segs
+
+    def pwm(self, gains: dict) -> tuple[float, ...]:
+        off = [0.0] * len(self.names)
+        for axis, g in gains.items():
+            for e in getattr(self.layout, axis).pattern:
+                off[self.names.index(e.actuator)] += PWM_HALF_RANGE_US * e.weight * g
+        return tuple(PWM_NEUTRAL_US + max(-PWM_HALF_RANGE_US, min(PWM_HALF_RANGE_US, o)) for o in off)
+
+    def _finish(self, seg: _Segment) -> None:
+        us = [u for _, u, _ in self._samples]
+        rs = [r for _, _, r in self._samples]
+        if seg.kind in ("sweep", "surge", "yaw", "cruise") and us:
+            self._last_top_m_s = max(abs(u) for u in us)
+        if seg.kind == "baseline":
+            self.noise = SeaNoise.from_rest(us, rs)
+        elif seg.kind == "sweep":
+            n = max(1, int(len(us) * SWEEP_MEASURE_FRACTION))
+            v = math.fsum(us[-n:]) / n if us else 0.0
+            self.sweep_points.append((seg.gains["surge"], v))
+            fastest = max(self.plan.speeds_m_s + (self.plan.cruise_m_s,))
+            last_sweep = self._index + 1 >= len(self.segments) or self.segments[self._index + 1].kind != "sweep"
+            if v >= SWEEP_OVERSHOOT * fastest or last_sweep:
+                del self.segments[self._index + 1:]
+                self.segments += self._plan_after_sweep()
+
+    def _done(self, seg: _Segment, elapsed: float) -> bool:
+        if elapsed < seg.min_s:
+            return False
+        if seg.kind not in ("settle", "cruise") or elapsed >= seg.max_s:
+            return True
+        t_end = self._samples[-1][0] if self._samples else 0.0
+        win = [(u, r) for t, u, r in self._samples if t >= t_end - self.plan.window_s]
+        noise = self.noise or SeaNoise(QUIET_SURGE_M_S, QUIET_YAW_RATE_RAD_S)
+        return noise.quiet([u for u, _ in win], [r for _, r in win], check_surge=seg.kind == "settle",
+                           surge_floor_m_s=SETTLE_FRACTION * self._last_top_m_s)
+
+    def tick(self, nav: NavEstimate, now_s: float, dt: float):
+        while self._index < len(self.segments):
+            seg = self.segments[self._index]
+            if self._start is None:
+                self._start, self._samples = now_s, []
+            self._samples.append((now_s, nav.surge_m_s, nav.yaw_rate_rad_s))
+            if not self._done(seg, now_s - self._start):
+                return Setpoint(step_name=seg.name, neutral=False), self.pwm(seg.gains), {}
+            self._finish(seg)
+            self._index += 1
+            self._start = None
+        self.progress.done = True
+        return Setpoint(step_name="done"), self._neutral, {}
+
+    def neutral(self) -> tuple[float, ...]:
+        return self._neutral
+
+    def manual(self, cmd, nav, dt):
+        return self._neutral
+
+    def reset_controllers(self) -> None:
+        pass

@@ -155,3 +155,29 @@ def gains(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(f"{text!r}: comma-separated input gains in 0 .. 1 (0 excluded), "
                                          f"e.g. 0.1641,0.3320,0.5")
     return values
+
+
+def speeds(text: str) -> tuple[float, ...]:
+    """``--speeds 1,2,3``: the speeds of interest in m/s, each in 0 .. 20."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or not all(0.0 < v <= 20.0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated speeds in m/s, each in 0 .. 20 (0 excluded), "
+                                         f"e.g. 1,2,3")
+    return values
+
+
+def positive_speed(text: str) -> float:
+    value = _number(text, "a speed in m/s, in 0 .. 20 (0 excluded)")
+    if not 0.0 < value <= 20.0:
+        raise argparse.ArgumentTypeError(f"{text} m/s is out of range: allowed 0 .. 20 (0 excluded)")
+    return value
+
+
+def gain(text: str) -> float:
+    value = _number(text, "an input gain in 0 .. 1 (0 excluded)")
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text}: an input gain in 0 .. 1 (0 excluded)")
+    return value
