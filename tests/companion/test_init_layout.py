@@ -1,0 +1,195 @@
+"""companion init's layout detection, the skeleton it writes, the step test's sweep and settle
+decisions and the surge E curve: the pure parts, from parameter dicts and synthetic data."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import pytest
+import yaml
+
+from companion.config import ConfigError
+from companion.config.identified import parse_identified, parse_layout
+from companion.identification import FirstOrderFit
+from companion.identify import StepResult, e_curve, identified_from_layout
+from companion.layout import LayoutError, detect, relevant_params, skeleton_text
+from companion.steptest import LayoutPlan, LayoutStepTest, SeaNoise, choose_gains, gain_for_speed, sweep_gains
+from companion.vehicle_model import FirstOrderModel, e_for_rate
+
+ROVER = {"FRAME_CLASS": 2, "FRAME_TYPE": 0, "MOT_THR_MAX": 100, "MOT_THR_MIN": 0, "MOT_SLEWRATE": 100}
+
+
+def _skeleton(params, vehicle_type="rover", name="boat"):
+    lay = detect(params, vehicle_type)
+    text = skeleton_text(lay, name, relevant_params(params), "ArduPilot Rover")
+    return lay, text, parse_layout(yaml.safe_load(text), "<init>")
+
+
+def test_rudder_throttle_motorboat_as_the_real_firmware_reports_it():
+    lay, text, parsed = _skeleton({**ROVER, "SERVO1_FUNCTION": 26, "SERVO3_FUNCTION": 70})
+    assert lay.kind == "rudder_throttle"
+    assert [(a.name, a.servo_function, a.servo_channel) for a in parsed.actuators] == [("rudder", 26, 1),
+                                                                                       ("throttle", 70, 3)]
+    assert [(p.actuator, p.weight) for p in parsed.surge.pattern] == [("throttle", 1.0)]
+    assert parsed.yaw.by == "rudder" and [(p.actuator, p.weight) for p in parsed.yaw.pattern] == [("rudder", 1.0)]
+    assert text.count("# CHECK") == 2 and len(parsed.check) == 2
+    # nothing the user cannot know: no E, no time constant, no hull coefficient
+    assert "e_positive" not in text and "tau" not in text and "mass" not in text
+    assert "SERVO1_FUNCTION 26" in parsed.source and "MOT_SLEWRATE 100" in parsed.source
+
+
+def test_differential_thrust_catamaran_steers_by_thrust_difference():
+    _, _, parsed = _skeleton({**ROVER, "SERVO1_FUNCTION": 73, "SERVO3_FUNCTION": 74})
+    assert parsed.layout == "differential"
+    assert [(p.actuator, p.weight) for p in parsed.surge.pattern] == [("main_port", 1.0), ("main_starboard", 1.0)]
+    assert [(p.actuator, p.weight) for p in parsed.yaw.pattern] == [("main_port", 1.0), ("main_starboard", -1.0)]
+    assert parsed.yaw.by == "differential"
+
+
+def test_mains_and_a_bow_thruster_on_an_rcin_passthrough():
+    _, text, parsed = _skeleton({**ROVER, "SERVO1_FUNCTION": 73, "SERVO3_FUNCTION": 74, "SERVO9_FUNCTION": 54})
+    assert parsed.layout == "mains_lateral"
+    assert ("bow", 54, 9) in [(a.name, a.servo_function, a.servo_channel) for a in parsed.actuators]
+    assert parsed.yaw.by == "lateral" and [(p.actuator, p.weight) for p in parsed.yaw.pattern] == [("bow", 1.0)]
+    assert "which thruster this RC passthrough output is" in text
+    assert any("SERVO9 (RCIN4) is taken as the bow thruster" in c for c in parsed.check)
+
+
+def test_ardusub_vectored_six_motors_surge_and_roll_patterns():
+    params = {"FRAME_CONFIG": 1, **{f"SERVO{i}_FUNCTION": 32 + i for i in range(1, 7)}, "MOT_3_DIRECTION": -1}
+    _, _, parsed = _skeleton(params, "sub", "bluerov")
+    assert parsed.frame == "sub" and parsed.layout == "vectored"
+    assert [a.servo_function for a in parsed.actuators] == [33, 34, 35, 36, 37, 38]
+    # AP_Motors6DOF's vectored forward factors +1 +1 -1 -1, motor 3's direction flipped
+    assert [(p.actuator, p.weight) for p in parsed.surge.pattern] == [("motor1", 1.0), ("motor2", 1.0),
+                                                                      ("motor3", 1.0), ("motor4", -1.0)]
+    assert [(p.actuator, p.weight) for p in parsed.roll.pattern] == [("motor5", 1.0), ("motor6", -1.0)]
+
+
+@pytest.mark.parametrize("params, vehicle_type, words", [
+    ({"FRAME_CLASS": 1, "SERVO3_FUNCTION": 70}, "rover", "FRAME_CLASS is 1 (Rover), not 2 (Boat): param set FRAME_CLASS 2"),
+    ({**ROVER, "SERVO1_FUNCTION": 26}, "rover", "no output drives the boat ahead (SERVOn_FUNCTION found: SERVO1 "
+                                                "GroundSteering): set Throttle 70"),
+    ({"FRAME_CONFIG": 1, **{f"SERVO{i}_FUNCTION": 32 + i for i in range(1, 5)}}, "sub",
+     "no SERVOn_FUNCTION is Motor5 (37): param set SERVO5_FUNCTION 37"),
+    ({"FRAME_CONFIG": 2}, "sub", "FRAME_CONFIG is 2 (Vectored_6DOF)"),
+    ({}, "rover", "no FRAME_CLASS"),
+])
+def test_layouts_init_does_not_know_are_refused_in_one_line_with_the_fix(params, vehicle_type, words):
+    with pytest.raises(LayoutError) as exc:
+        detect(params, vehicle_type)
+    assert words in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_skeleton_is_not_a_file_to_run_on():
+    _, text, _ = _skeleton({**ROVER, "SERVO1_FUNCTION": 26, "SERVO3_FUNCTION": 70})
+    with pytest.raises(ConfigError) as exc:
+        parse_identified(yaml.safe_load(text), "boat.yaml")
+    assert "run companion steptest and companion identify on it first" in str(exc.value)
+
+
+def test_sweep_doubles_from_5_us_and_chooses_the_gains_of_the_speeds_of_interest():
+    assert sweep_gains(0.5) == (0.0125, 0.025, 0.05, 0.1, 0.2, 0.4, 0.5)
+    # the real motorboat's sweep (8x, firmware SITL): 2 m/s lies at 0.05, 3 m/s between 0.1 and 0.2
+    pts = [(0.0125, 0.73), (0.025, 0.98), (0.05, 1.96), (0.1, 2.81), (0.2, 3.87)]
+    assert gain_for_speed(pts, 1.96) == pytest.approx(0.05)
+    # speed^2 linear in gain between the stairs: 3 m/s = 0.1 + (9 - 2.81^2) / (3.87^2 - 2.81^2) * 0.1
+    assert gain_for_speed(pts, 3.0) == pytest.approx(0.1 + (9 - 2.81 ** 2) / (3.87 ** 2 - 2.81 ** 2) * 0.1)
+    assert gain_for_speed(pts, 0.365) == pytest.approx(0.0125 * 0.25)    # sqrt law below the first stair
+    assert gain_for_speed(pts, 5.0) is None
+    assert choose_gains(pts, (1.0, 2.0, 3.0), 0.5) == (0.0253, 0.052, 0.1156)
+    # a speed never reached takes the top tested gain; gains within 10 % merge
+    assert choose_gains([(0.1, 0.5), (0.5, 1.2)], (1.5, 2.0), 0.5) == (0.5,)
+
+
+def test_settle_is_judged_against_the_sea_at_rest_with_a_floor():
+    calm = SeaNoise.from_rest([0.0] * 50, [0.0] * 50)
+    assert (calm.surge_limit_m_s, calm.yaw_rate_limit_rad_s) == (0.03, 0.01)
+    # in wind the boat at rest drifts 0.2 +- 0.05 m/s: rest is within 0.2 + 3 x 0.05
+    windy = SeaNoise.from_rest([0.15, 0.25] * 25, [0.0] * 50)
+    assert windy.surge_limit_m_s == pytest.approx(0.35)
+    assert windy.quiet([0.3] * 10, [0.0] * 10) and not windy.quiet([0.4] * 10, [0.0] * 10)
+    assert calm.quiet([0.09] * 10, [0.0] * 10, surge_floor_m_s=0.1)   # 5 % of a 2 m/s step
+
+
+@dataclass
+class _Nav:
+    surge_m_s: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+
+
+class _FirstOrderBoat:
+    """u_ss = 9 sqrt(g) m/s (2 m/s at g = 0.049), tau 1 s; yaw rate 2 g u / 2 m/s, tau 0.1 s."""
+    def __init__(self):
+        self.u = self.r = 0.0
+
+    def step(self, surge_g: float, yaw_g: float, dt: float):
+        u_ss = 9.0 * math.sqrt(max(0.0, surge_g))
+        self.u += (u_ss - self.u) * dt / 1.0
+        self.r += (2.0 * yaw_g * self.u / 2.0 - self.r) * dt / 0.1
+
+
+def _run(pipe, layout, seconds=600.0, dt=0.05):
+    boat, names, t, seen = _FirstOrderBoat(), [a.name for a in layout.actuators], 0.0, []
+    while t < seconds and not pipe.progress.done:
+        sp, pwm, _ = pipe.tick(_Nav(boat.u, boat.r), t, dt)
+        gains = {n: (p - 1500.0) / 400.0 for n, p in zip(names, pwm)}
+        boat.step(gains["throttle"], gains["rudder"], dt)
+        if not seen or seen[-1][1] != sp.step_name:
+            seen.append((round(t, 2), sp.step_name, round(boat.u, 2)))
+        t += dt
+    return t, seen
+
+
+def test_rudder_boat_step_test_sweeps_then_tests_the_chosen_speeds_and_yaws_at_cruise():
+    _, _, layout = _skeleton({**ROVER, "SERVO1_FUNCTION": 26, "SERVO3_FUNCTION": 70})
+    pipe = LayoutStepTest(layout, LayoutPlan())
+    t, seen = _run(pipe, layout)
+    assert pipe.progress.done
+    names = [n for _, n, _ in seen]
+    # the sweep stopped at the first stair past 1.2 x 3 m/s: 9 sqrt(0.2) = 4.0 m/s
+    assert [n for n in names if n.startswith("sweep")] == [f"sweep {g:.4f}" for g in (0.0125, 0.025, 0.05, 0.1, 0.2)]
+    assert [n for n in names if n.startswith("surge")] == [f"surge {g:.4f}" for g in pipe.surge_gains]
+    for g, v in zip(pipe.surge_gains, (1.0, 2.0, 3.0)):  # stairs of 8 s at tau 1 s: each within 2 %
+        assert 9.0 * math.sqrt(g) == pytest.approx(v, rel=0.02)
+    c = pipe.cruise_gain
+    assert [n for n in names if n.startswith("yaw")] == [f"yaw{s} {g:.4f} at {c:.4f}" for g in (0.2, 0.4) for s in "+-"]
+    assert pipe.surge_gains[1] == c
+    assert t < 350.0   # settles end at rest (5 % of the last speed) long before their 20 s bounds
+
+
+def test_e_curve_from_steps_and_the_model_reads_it_at_the_set_point_speed():
+    def res(g, v_m_s, tau):  # a surge step's fit: E in mm/s
+        return StepResult("surge", g, FirstOrderFit(v_m_s * 1000.0, tau, 0.0, 1.0, 0.0))
+    results = [res(0.0521, 2.02, 1.5), res(0.0253, 1.43, 2.0), res(0.1154, 3.02, 1.1), res(0.0521, 2.0, 1.5)]
+    curve = e_curve(results)
+    assert [p["gain"] for p in curve] == [0.0253, 0.0521, 0.1154]
+    assert [p["e_per_gain"] for p in curve] == [round(1.43 / 0.0253, 4), round(2.01 / 0.0521, 4), round(3.02 / 0.1154, 4)]
+    _, _, layout = _skeleton({**ROVER, "SERVO1_FUNCTION": 26, "SERVO3_FUNCTION": 70})
+    rate = lambda g, e: StepResult("yaw_starboard" if e > 0 else "yaw_port", g,  # noqa: E731
+                                   FirstOrderFit(abs(e), 0.11, 0.0, 0.9, 0.0), 0.0521)
+    doc = identified_from_layout(layout, results + [rate(0.2, 0.37), rate(0.2, -0.38)])
+    ident = parse_identified(yaml.safe_load(yaml.safe_dump(doc)), "<identify>")   # the file format reads back
+    assert ident.yaw.by == "rudder" and ident.yaw.surge_gain == 0.0521
+    assert ident.yaw.e_positive_per_gain == pytest.approx(1.85) and ident.yaw.e_negative_per_gain == pytest.approx(1.9)
+    model = FirstOrderModel(ident)
+    # at each tested speed the feed-forward speed / E is the tested gain
+    for g, v in ((0.0253, 1.43), (0.0521, 2.01), (0.1154, 3.02)):
+        e, tau = model.gain_and_tau("surge", v)
+        assert v / e == pytest.approx(g, rel=1e-3)
+    assert model.gain_and_tau("surge", 2.01)[1] == pytest.approx((1.5 + 2.0 + 1.1 + 1.5) / 4, abs=1e-3)
+    # astern has no curve: the mean E; one average would put 2 m/s at 2 / 45.4 = 0.044, not 0.052
+    assert model.gain_and_tau("surge", -1.0)[0] == ident.surge.e_negative_per_gain
+
+
+def test_e_for_rate_interpolates_speed_in_gain_and_holds_beyond_the_curve():
+    curve = ((0.0125, 80.0), (0.05, 40.0), (0.5, 11.8))     # 1, 2, 5.9 m/s
+    assert 1.5 / e_for_rate(curve, 1.5) == pytest.approx(0.0125 + 0.5 * 0.0375)
+    assert e_for_rate(curve, 0.5) == 160.0                   # below: sqrt law, capped at 2 x the first E
+    assert e_for_rate(curve, 7.0) == 11.8
+
+
+def test_a_file_without_a_curve_reads_as_before():
+    from companion.config.identified import load_identified
+    ident = load_identified("params/vehicles/mu_asv_identified.yaml")
+    assert ident.surge.e_curve == () and FirstOrderModel(ident).gain_and_tau("surge", 1.0) == (1.920, 10.22)
