@@ -105,11 +105,12 @@ def identified_vehicle(name: str, frame: str, actuators: list[dict], mains: list
 def e_curve(results: list[StepResult]) -> list[dict]:
     """Surge E per gain (m/s) at each tested gain, ascending, repeats averaged: the curve
     ``FirstOrderModel`` interpolates (speed goes like sqrt(gain), so E per gain falls)."""
-    by_gain: dict[float, list[float]] = {}
+    by_gain: dict[float, list[tuple[float, float]]] = {}
     for r in results:
         if r.test == "surge" and r.fit.gain_e > 0:
-            by_gain.setdefault(round(r.input_gain, 6), []).append(r.e_per_gain / 1000.0)
-    return [{"gain": g, "e_per_gain": round(float(np.mean(es)), 4)} for g, es in sorted(by_gain.items())]
+            by_gain.setdefault(round(r.input_gain, 6), []).append((r.e_per_gain / 1000.0, r.fit.time_constant_s))
+    return [{"gain": g, "e_per_gain": round(float(np.mean([e for e, _ in v])), 4),
+             "tau_s": round(float(np.mean([t for _, t in v])), 3)} for g, v in sorted(by_gain.items())]
 
 
 def identified_from_layout(layout, results: list[StepResult]) -> dict:
@@ -132,9 +133,9 @@ def identified_from_layout(layout, results: list[StepResult]) -> dict:
                      "e_negative_per_gain": round(e_s, 4), "tau_negative_s": round(tau_s, 3),
                      "pattern": pattern(layout.surge),
                      "fit_r_squared": round(float(min(r.fit.r_squared for r in surge)), 4), "e_curve": curve}}
-    notes = ["companion identify: surge E per gain at each tested gain in e_curve (the run interpolates it "
-             "at its set-point speed), e_positive_per_gain their mean; astern surge was not step-tested and is "
-             "taken equal to ahead"]
+    notes = ["companion identify: surge E per gain and tau at each tested gain in e_curve (the run "
+             "interpolates them at its set-point speed), e_positive_per_gain their mean; astern surge was "
+             "not step-tested and is taken equal to ahead"]
     yaw = [r for r in results if r.test.startswith("yaw")]
     if layout.yaw is not None and yaw:
         moving = [r for r in yaw if r.surge_gain > 0]

@@ -86,12 +86,26 @@ class FirstOrderModel:
         e, tau = self._axis_params(axis, command_sign)
         if command_sign > 0 and axis.e_curve:
             e = e_for_rate(tuple((p.gain, p.e_per_gain) for p in axis.e_curve), command_sign)
+            if all(p.tau_s > 0 for p in axis.e_curve):
+                # a quadratic-drag hull's tau falls with speed as E does (tau ~ E); the pair E / tau
+                # (the acceleration per gain) is what the feed-forward and observer rest on
+                tau = tau_at_gain(tuple((p.gain, p.tau_s) for p in axis.e_curve), command_sign / e)
         return e, tau
 
 
 # below the lowest tested gain the curve goes on as rate ~ sqrt(gain) (quadratic drag), which
 # makes E grow without bound as the rate goes to 0: held at this multiple of the lowest point's E
 E_BELOW_CURVE_MAX_FACTOR = 2.0
+
+
+def tau_at_gain(curve: tuple[tuple[float, float], ...], gain: float) -> float:
+    """Time constant at an input gain: linear between the tested gains, held beyond.  Pure."""
+    if gain <= curve[0][0]:
+        return curve[0][1]
+    for (ga, ta), (gb, tb) in zip(curve, curve[1:]):
+        if gain <= gb:
+            return ta + (gain - ga) / (gb - ga) * (tb - ta)
+    return curve[-1][1]
 
 
 def e_for_rate(curve: tuple[tuple[float, float], ...], rate: float) -> float:

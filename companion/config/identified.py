@@ -22,6 +22,7 @@ class PatternEntry:
 class CurvePoint:
     gain: float = number(1e-6, 1.0, doc="input gain of one surge step")
     e_per_gain: float = number(1e-6, 1e6, doc="steady rate / gain at that step, m/s or rad/s")
+    tau_s: float = number(0.0, 1e4, default=0.0, doc="that step's time constant (0: the axis's tau)")
 
 
 LAYOUTS = ("rudder_throttle", "differential", "mains_lateral", "vectored", "throttle_only")

@@ -165,6 +165,7 @@ def test_e_curve_from_steps_and_the_model_reads_it_at_the_set_point_speed():
     curve = e_curve(results)
     assert [p["gain"] for p in curve] == [0.0253, 0.0521, 0.1154]
     assert [p["e_per_gain"] for p in curve] == [round(1.43 / 0.0253, 4), round(2.01 / 0.0521, 4), round(3.02 / 0.1154, 4)]
+    assert [p["tau_s"] for p in curve] == [2.0, 1.5, 1.1]
     _, _, layout = _skeleton({**ROVER, "SERVO1_FUNCTION": 26, "SERVO3_FUNCTION": 70})
     rate = lambda g, e: StepResult("yaw_starboard" if e > 0 else "yaw_port", g,  # noqa: E731
                                    FirstOrderFit(abs(e), 0.11, 0.0, 0.9, 0.0), 0.0521)
@@ -177,7 +178,11 @@ def test_e_curve_from_steps_and_the_model_reads_it_at_the_set_point_speed():
     for g, v in ((0.0253, 1.43), (0.0521, 2.01), (0.1154, 3.02)):
         e, tau = model.gain_and_tau("surge", v)
         assert v / e == pytest.approx(g, rel=1e-3)
-    assert model.gain_and_tau("surge", 2.01)[1] == pytest.approx((1.5 + 2.0 + 1.1 + 1.5) / 4, abs=1e-3)
+    # tau too is the step's at that gain (a quadratic-drag drive is quicker faster), and between the gains linear in gain
+    assert model.gain_and_tau("surge", 2.01)[1] == pytest.approx(1.5, abs=1e-4)
+    assert model.gain_and_tau("surge", 1.43)[1] == pytest.approx(2.0, abs=1e-4)
+    assert model.gain_and_tau("surge", 2.5)[1] == pytest.approx(1.5 + (2.5 / e_for_rate(
+        tuple((p.gain, p.e_per_gain) for p in ident.surge.e_curve), 2.5) - 0.0521) / (0.1154 - 0.0521) * (1.1 - 1.5))
     # astern has no curve: the mean E; one average would put 2 m/s at 2 / 45.4 = 0.044, not 0.052
     assert model.gain_and_tau("surge", -1.0)[0] == ident.surge.e_negative_per_gain
 

@@ -1,0 +1,53 @@
+"""``init -> steptest -> identify -> run`` as a user types it, against any autopilot: the
+helper the bundled-SITL and the real-firmware round trips share.  Nothing hand-written reaches
+the run: the vehicle file is what init wrote and identify filled in."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from companion.demo import report
+
+CLI = [sys.executable, "-m", "companion.cli"]
+# a 0 -> 2 m/s speed step, then a 30 deg heading step at that speed (the autopilot starts
+# pointing north: both round trips boot it with home heading 0)
+MISSION = ("name: round trip\nsteps:\n"
+           "  - {name: surge step, duration_s: 30, surge_m_s: 2.0, heading_deg: here}\n"
+           "  - {name: heading +30, duration_s: 30, surge_m_s: 2.0, heading_deg: 30}\n")
+STEPS = [{"name": "surge step", "surge_m_s": 2.0, "heading_deg": "here"},
+         {"name": "heading +30", "surge_m_s": 2.0, "heading_deg": 30}]
+
+
+def _cli(args: list[str], timeout_s: float, env=None) -> subprocess.CompletedProcess:
+    r = subprocess.run(CLI + args, capture_output=True, text=True, timeout=timeout_s, env=env)
+    assert r.returncode == 0, f"companion {args[0]} exited {r.returncode}: {r.stderr[-3000:]}"
+    return r
+
+
+def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None) -> tuple[Path, dict]:
+    """init, steptest, identify against the autopilot at ``url``: the identified file and the
+    step test's summary (the sweep, the gains it chose)."""
+    init = tmp_path / "boat.yaml"
+    r = _cli(["init", "--connect", url, "--out", str(init), "--name", "boat"], 60, env)
+    assert "layout" in r.stdout
+    r = _cli(["steptest", "--connect", url, "--vehicle", str(init), "--log", str(tmp_path / "steptest"),
+              "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm", "--set-override-timeout",
+              "--log-level", "info"], 300, env)
+    summary = json.loads(r.stdout.strip().splitlines()[-1])
+    ident = tmp_path / "boat_identified.yaml"
+    r = _cli(["identify", str(tmp_path / "steptest"), "--vehicle", str(init), "--out", str(ident)], 60, env)
+    summary["table"] = r.stdout
+    return ident, summary
+
+
+def run_steps(url: str, ident: Path, controller: str, tmp_path: Path, speedup: float, env=None) -> dict[str, dict]:
+    """The mission on the identified file; each step's row of the demo's report, by quantity."""
+    mission = tmp_path / "mission.yaml"
+    mission.write_text(MISSION)
+    _cli(["run", "--connect", url, "--vehicle", str(ident), "--controller", controller, "--mission", str(mission),
+          "--log", str(tmp_path / "run"), "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm",
+          "--set-override-timeout"], 240, env)
+    rows = report(tmp_path / "run" / "latest" / "companion.csv", STEPS)
+    return {r["quantity"]: r for r in rows}

@@ -1,0 +1,38 @@
+"""The rudder motorboat from nothing: companion init -> steptest -> identify -> run on the
+bundled SITL (ArduPilot 4.7's behaviours: MAV_GCS_SYSID, 50 Hz loop, late EKF GPS use)."""
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from companion.config.identified import load_identified
+from tests.companion.roundtrip import identify_by_steps, run_steps
+from tests.sitl.sitl_process import SitlProcess
+
+SPEEDUP = 10.0
+
+
+@pytest.mark.integration
+def test_motorboat_init_steptest_identify_run_on_the_bundled_sitl(tmp_path):
+    with SitlProcess("--firmware-version", "4.7", "--home=-35.363261,149.165230,584,0", vehicle="motorboat",
+                     speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",), exit_after_s=300) as sitl:
+        url = f"tcp:127.0.0.1:{sitl.tcp_port}"
+        init = tmp_path / "boat.yaml"
+        ident, summary = identify_by_steps(url, tmp_path, SPEEDUP)
+    print(summary)
+    skeleton = yaml.safe_load(init.read_text())
+    assert skeleton["layout"] == "rudder_throttle" and "e_positive_per_gain" not in skeleton["surge"]
+    v = load_identified(ident)
+    # the sweep found the speeds of interest: one surge step per 1, 2, 3 m/s, the cruise at 2 m/s
+    assert len(summary["surge_gains"]) == 3 and summary["cruise_gain"] == summary["surge_gains"][1]
+    assert [p.gain for p in v.surge.e_curve] == summary["surge_gains"]
+    e = [p.e_per_gain for p in v.surge.e_curve]
+    assert e[0] > e[1] > e[2]            # speed ~ sqrt(gain): E per gain falls with the gain
+    assert v.yaw.by == "rudder" and v.yaw.surge_gain == summary["cruise_gain"] and v.yaw.e_positive_per_gain > 0
+    with SitlProcess("--firmware-version", "4.7", "--home=-35.363261,149.165230,584,0", vehicle="motorboat",
+                     speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",), exit_after_s=200) as sitl:
+        rows = run_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", ident, "motorboat_identified", tmp_path, SPEEDUP)
+    print(rows)
+    speed, heading = rows["surge m/s"], rows["heading deg"]
+    assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0
+    assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0
