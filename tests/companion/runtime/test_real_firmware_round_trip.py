@@ -1,0 +1,97 @@
+"""The rudder motorboat from nothing against the REAL ArduPilot Rover firmware
+(``../shared/ardupilot``, ``--model motorboat``): ``companion init -> steptest -> identify ->
+run`` as a user types them, no hand-written number in the vehicle file.
+
+Skipped with the reason when that folder is absent (a user's fresh clone).  Instances -I 10
+and 11 (TCP 5860, 5870), each started in a temporary working folder and stopped by its PID;
+8x real time, so each firmware part takes under a minute of wall time.
+"""
+from __future__ import annotations
+
+import signal
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from companion.config.identified import load_identified
+from tests.companion.roundtrip import identify_by_steps, run_steps
+from tests.companion.runtime.test_real_firmware import ARDUPILOT, _listening
+from tests.sitl.sitl_process import gcs_env
+
+pytestmark = [pytest.mark.integration, pytest.mark.firmware,
+              pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
+                                 "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
+SPEEDUP = 8.0
+HOME_NORTH = "-35.363261,149.165230,584,0"   # run-sitl's home, pointing north: the 30 deg step is to 30 deg
+
+
+class Rover:
+    """``run-sitl rover --model motorboat -I N``; it boots once the companion connects."""
+
+    def __init__(self, tmp_path: Path, instance: int):
+        self.port = 5760 + 10 * instance
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", self.port)) == 0:
+                pytest.fail(f"port {self.port} is already in use: another firmware instance -I {instance} runs")
+        self.log_path = tmp_path / f"firmware{instance}.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "rover", "--model", "motorboat", "-I", str(instance),
+                                      "--speedup", f"{SPEEDUP:g}", "--home", HOME_NORTH,
+                                      "--workdir", str(tmp_path / f"fw{instance}")],
+                                     stdout=self.log, stderr=subprocess.STDOUT, env=gcs_env(tmp_path))
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline:
+            if _listening(self.port):
+                return
+            if self.proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        self.stop()
+        pytest.fail(f"the firmware did not listen on {self.port}: {self.log_path.read_text()}")
+
+    @property
+    def url(self) -> str:
+        return f"tcp:127.0.0.1:{self.port}"
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+
+def test_real_motorboat_init_steptest_identify_then_run_meets_the_issue_targets(tmp_path):
+    env = gcs_env(tmp_path)
+    with Rover(tmp_path, instance=10) as fw:
+        ident, summary = identify_by_steps(fw.url, tmp_path, SPEEDUP, env)
+    print(summary["table"], {k: summary[k] for k in ("sweep", "surge_gains", "cruise_gain")})
+    skeleton = yaml.safe_load((tmp_path / "boat.yaml").read_text())
+    assert skeleton["layout"] == "rudder_throttle"
+    assert [(a["name"], a["servo_function"], a["servo_channel"]) for a in skeleton["actuators"]] == [
+        ("rudder", 26, 1), ("throttle", 70, 3)]
+    v = load_identified(ident)
+    # the sweep found 2 m/s near 1520 us (README: ~1520 us holds 2 m/s), not at the old 1566 us
+    assert 1512 <= 1500 + 400 * summary["cruise_gain"] <= 1528
+    e = [p.e_per_gain for p in v.surge.e_curve]
+    assert len(e) == 3 and e[0] > e[1] > e[2]
+    assert v.yaw.by == "rudder" and 0.05 <= v.yaw.tau_positive_s <= 0.3   # the rudder answers in ~0.1 s
+    with Rover(tmp_path, instance=11) as fw:   # a fresh boot pointing north for the mission
+        rows = run_steps(fw.url, ident, "motorboat_identified", tmp_path, SPEEDUP, env)
+    print(rows)
+    speed, heading = rows["surge m/s"], rows["heading deg"]
+    assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0, speed
+    assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0, heading
