@@ -145,10 +145,12 @@ def detect(params: Mapping[str, float], vehicle_type: str = "rover") -> Layout:
     return Layout(kind, "boat", tuple(outputs), surge, yaw, yaw_by, (), tuple(check), _mot_notes(params))
 
 
-# ArduSub's vectored frame (AP_Motors6DOF, SUB_FRAME_VECTORED): factors of Motor1..6 for
-# forward and roll; Motor1-4 are the horizontal thrusters at 45 deg, Motor5-6 the vertical ones
-VECTORED_FORWARD = {1: 1.0, 2: 1.0, 3: -1.0, 4: -1.0}
-VECTORED_ROLL = {5: 1.0, 6: -1.0}
+# ArduSub mixes the pilot's axes onto its motors itself (AP_Motors6DOF, SUB_FRAME_VECTORED:
+# forward onto Motor1-4, roll onto Motor5-6).  The companion's rc-override backend drives those
+# axes, one actuator per axis named by the Motor function whose stick channel it is
+# (companion.runtime.output.SUB_MOTOR_CHANNEL: Motor1 -> ch5 forward, Motor2 -> ch2 roll), so
+# the skeleton has the two axes surge-roll needs, not six thrusters the mixer already owns.
+SUB_FORWARD_FUNCTION, SUB_ROLL_FUNCTION = 33, 34
 
 
 def _detect_sub(params: Mapping[str, float]) -> Layout:
@@ -163,16 +165,13 @@ def _detect_sub(params: Mapping[str, float]) -> Layout:
         raise LayoutError(f"the Vectored frame needs Motor1..6; no SERVOn_FUNCTION is Motor{missing[0]} "
                           f"({ServoFunction.MOTOR1 + missing[0] - 1}): param set SERVO{missing[0]}_FUNCTION "
                           f"{ServoFunction.MOTOR1 + missing[0] - 1}")
-    outputs = tuple(_out(params, f"motor{m}", ServoFunction.MOTOR1 + m - 1, motors[m]) for m in range(1, 7))
+    outputs = (Output("forward", SUB_FORWARD_FUNCTION, motors[1]), Output("roll", SUB_ROLL_FUNCTION, motors[2]))
+    check = ["actuators: forward and roll are ArduSub's pilot axes (RC override ch5 forward, ch2 roll); its "
+             "Vectored mixer spreads them over Motor1-6, so check MOT_n_DIRECTION with the thrusters in the water "
+             "(QGroundControl's motor test) before the step tests"]
     rev = [m for m in range(1, 7) if params.get(f"MOT_{m}_DIRECTION", 1) < 0]
-    check = ["surge.pattern and roll.pattern: ArduSub's Vectored factors (Motor1-4 forward +1 +1 -1 -1, Motor5-6 "
-             "roll +1 -1); check them against your frame's motor directions"]
-    if rev:
-        check.append(f"MOT_n_DIRECTION is -1 for motor(s) {', '.join(map(str, rev))}: those weights are flipped")
-    sign = {m: (-1.0 if m in rev else 1.0) for m in range(1, 7)}
-    surge = tuple((f"motor{m}", w * sign[m]) for m, w in VECTORED_FORWARD.items())
-    roll = tuple((f"motor{m}", w * sign[m]) for m, w in VECTORED_ROLL.items())
-    return Layout("vectored", "sub", outputs, surge, (), "", roll, tuple(check), ())
+    notes = (f"MOT_n_DIRECTION is -1 for motor(s) {', '.join(map(str, rev))}",) if rev else ()
+    return Layout("vectored", "sub", outputs, (("forward", 1.0),), (), "", (("roll", 1.0),), tuple(check), notes)
 
 
 def skeleton_text(layout: Layout, name: str, read: Mapping[str, float], firmware: str = "") -> str:

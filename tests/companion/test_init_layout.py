@@ -55,15 +55,17 @@ def test_mains_and_a_bow_thruster_on_an_rcin_passthrough():
     assert any("SERVO9 (RCIN4) is taken as the bow thruster" in c for c in parsed.check)
 
 
-def test_ardusub_vectored_six_motors_surge_and_roll_patterns():
+def test_ardusub_vectored_frame_is_driven_by_its_forward_and_roll_axes():
     params = {"FRAME_CONFIG": 1, **{f"SERVO{i}_FUNCTION": 32 + i for i in range(1, 7)}, "MOT_3_DIRECTION": -1}
     _, _, parsed = _skeleton(params, "sub", "bluerov")
     assert parsed.frame == "sub" and parsed.layout == "vectored"
-    assert [a.servo_function for a in parsed.actuators] == [33, 34, 35, 36, 37, 38]
-    # AP_Motors6DOF's vectored forward factors +1 +1 -1 -1, motor 3's direction flipped
-    assert [(p.actuator, p.weight) for p in parsed.surge.pattern] == [("motor1", 1.0), ("motor2", 1.0),
-                                                                      ("motor3", 1.0), ("motor4", -1.0)]
-    assert [(p.actuator, p.weight) for p in parsed.roll.pattern] == [("motor5", 1.0), ("motor6", -1.0)]
+    # ArduSub's mixer owns Motor1-6; the companion drives the pilot's forward (Motor1 -> ch5) and
+    # roll (Motor2 -> ch2) axes, as its rc-override backend maps them
+    assert [(a.name, a.servo_function, a.servo_channel) for a in parsed.actuators] == [("forward", 33, 1),
+                                                                                       ("roll", 34, 2)]
+    assert [(p.actuator, p.weight) for p in parsed.surge.pattern] == [("forward", 1.0)]
+    assert [(p.actuator, p.weight) for p in parsed.roll.pattern] == [("roll", 1.0)]
+    assert "MOT_n_DIRECTION is -1 for motor(s) 3" in parsed.source and parsed.yaw is None
 
 
 @pytest.mark.parametrize("params, vehicle_type, words", [
