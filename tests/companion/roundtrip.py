@@ -14,10 +14,13 @@ CLI = [sys.executable, "-m", "companion.cli"]
 # a 0 -> 2 m/s speed step, then a 30 deg heading step at that speed (the autopilot starts
 # pointing north: both round trips boot it with home heading 0)
 MISSION = ("name: round trip\nsteps:\n"
-           "  - {name: surge step, duration_s: 30, surge_m_s: 2.0, heading_deg: here}\n"
-           "  - {name: heading +30, duration_s: 30, surge_m_s: 2.0, heading_deg: 30}\n")
-STEPS = [{"name": "surge step", "surge_m_s": 2.0, "heading_deg": "here"},
-         {"name": "heading +30", "surge_m_s": 2.0, "heading_deg": 30}]
+           "  - {{name: surge step, duration_s: 30, surge_m_s: {u}, heading_deg: here}}\n"
+           "  - {{name: heading +30, duration_s: 30, surge_m_s: {u}, heading_deg: 30}}\n")
+
+
+def _steps(speed_m_s: float) -> list[dict]:
+    return [{"name": "surge step", "surge_m_s": speed_m_s, "heading_deg": "here"},
+            {"name": "heading +30", "surge_m_s": speed_m_s, "heading_deg": 30}]
 
 
 def _cli(args: list[str], timeout_s: float, env=None) -> subprocess.CompletedProcess:
@@ -26,7 +29,7 @@ def _cli(args: list[str], timeout_s: float, env=None) -> subprocess.CompletedPro
     return r
 
 
-def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None) -> tuple[Path, dict]:
+def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None, steptest_args=()) -> tuple[Path, dict]:
     """init, steptest, identify against the autopilot at ``url``: the identified file and the
     step test's summary (the sweep, the gains it chose)."""
     init = tmp_path / "boat.yaml"
@@ -34,7 +37,7 @@ def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None) -> tup
     assert "layout" in r.stdout
     r = _cli(["steptest", "--connect", url, "--vehicle", str(init), "--log", str(tmp_path / "steptest"),
               "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm", "--set-override-timeout",
-              "--log-level", "info"], 300, env)
+              "--log-level", "info", *steptest_args], 300, env)
     summary = json.loads(r.stdout.strip().splitlines()[-1])
     ident = tmp_path / "boat_identified.yaml"
     r = _cli(["identify", str(tmp_path / "steptest"), "--vehicle", str(init), "--out", str(ident)], 60, env)
@@ -42,12 +45,13 @@ def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None) -> tup
     return ident, summary
 
 
-def run_steps(url: str, ident: Path, controller: str, tmp_path: Path, speedup: float, env=None) -> dict[str, dict]:
+def run_steps(url: str, ident: Path, controller: str, tmp_path: Path, speedup: float, env=None,
+              speed_m_s: float = 2.0) -> dict[str, dict]:
     """The mission on the identified file; each step's row of the demo's report, by quantity."""
     mission = tmp_path / "mission.yaml"
-    mission.write_text(MISSION)
+    mission.write_text(MISSION.format(u=speed_m_s))
     _cli(["run", "--connect", url, "--vehicle", str(ident), "--controller", controller, "--mission", str(mission),
           "--log", str(tmp_path / "run"), "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm",
           "--set-override-timeout"], 240, env)
-    rows = report(tmp_path / "run" / "latest" / "companion.csv", STEPS)
+    rows = report(tmp_path / "run" / "latest" / "companion.csv", _steps(speed_m_s))
     return {r["quantity"]: r for r in rows}

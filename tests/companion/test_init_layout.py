@@ -200,3 +200,27 @@ def test_a_file_without_a_curve_reads_as_before():
     from companion.config.identified import load_identified
     ident = load_identified("params/vehicles/mu_asv_identified.yaml")
     assert ident.surge.e_curve == () and FirstOrderModel(ident).gain_and_tau("surge", 1.0) == (1.920, 10.22)
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "companion.cli", *args], capture_output=True, text=True, timeout=60)
+
+
+def test_init_failures_are_one_line_with_the_exit_status_of_the_rest_of_the_cli(tmp_path):
+    exists = tmp_path / "boat.yaml"
+    exists.write_text("x")
+    r = _cli("init", "--connect", "tcp:127.0.0.1:1", "--out", str(exists))
+    assert r.returncode == 2 and r.stderr == f"companion init: --out {exists} exists: give another path, or --force " \
+                                             f"to overwrite it\n"
+    r = _cli("init", "--connect", "tcp:127.0.0.1:1", "--out", str(tmp_path / "new.yaml"))
+    assert r.returncode == 3 and r.stderr == "companion init: refused: cannot open tcp:127.0.0.1:1: Connection refused\n"
+    assert not (tmp_path / "new.yaml").exists()
+    # a skeleton is refused by run (exit 2), naming what to do first
+    _, text, _ = _skeleton({**ROVER, "SERVO1_FUNCTION": 26, "SERVO3_FUNCTION": 70})
+    (tmp_path / "init.yaml").write_text(text)
+    r = _cli("run", "--connect", "tcp:127.0.0.1:1", "--vehicle", str(tmp_path / "init.yaml"), "--controller",
+             "motorboat_identified")
+    assert r.returncode == 2 and "run companion steptest and companion identify on it first" in r.stderr
+    assert r.stderr.count("\n") == 1

@@ -36,3 +36,42 @@ def test_motorboat_init_steptest_identify_run_on_the_bundled_sitl(tmp_path):
     speed, heading = rows["surge m/s"], rows["heading deg"]
     assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0
     assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("vehicle, layout, yaw", [("motorboat", "rudder_throttle", ["rudder"]),
+                                                  ("otter", "differential", ["main_port", "main_starboard"]),
+                                                  ("mu_asv", "mains_lateral", ["bow"])])
+def test_init_reads_each_bundled_layout_from_the_autopilot(tmp_path, vehicle, layout, yaw):
+    import subprocess
+    import sys
+    with SitlProcess("--firmware-version", "4.7", vehicle=vehicle, speedup=5.0, endpoints=("tcpin:127.0.0.1:0",),
+                     exit_after_s=60) as sitl:
+        r = subprocess.run([sys.executable, "-m", "companion.cli", "init", "--connect", f"tcp:127.0.0.1:{sitl.tcp_port}",
+                            "--out", str(tmp_path / "boat.yaml")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    doc = yaml.safe_load((tmp_path / "boat.yaml").read_text())
+    assert doc["layout"] == layout and [p["actuator"] for p in doc["yaw"]["pattern"]] == yaw
+
+
+@pytest.mark.integration
+def test_differential_thrust_otter_init_steptest_identify_run_on_the_bundled_sitl(tmp_path):
+    """Skid steering: yaw is step-tested at rest and at cruise (1 m/s: the otter's T200s reach 1.9 m/s
+    at gain 0.5), identified at cruise; a 1 m/s step and a 30 deg heading step on what was identified."""
+    home = "--home=-35.363261,149.165230,584,0"
+    with SitlProcess("--firmware-version", "4.7", home, vehicle="otter", speedup=SPEEDUP,
+                     endpoints=("tcpin:127.0.0.1:0",), exit_after_s=300) as sitl:
+        ident, summary = identify_by_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", tmp_path, SPEEDUP,
+                                           steptest_args=("--speeds", "0.5,1,1.5", "--cruise-m-s", "1.0"))
+    print(summary)
+    v = load_identified(ident)
+    assert v.layout == "differential" and v.yaw.by == "differential" and v.yaw.surge_gain == summary["cruise_gain"]
+    assert "yaw+ 0.2000\n" not in summary["table"] and summary["table"].count("yaw_starboard ") == 4  # rest + cruise
+    with SitlProcess("--firmware-version", "4.7", home, vehicle="otter", speedup=SPEEDUP,
+                     endpoints=("tcpin:127.0.0.1:0",), exit_after_s=200) as sitl:
+        rows = run_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", ident, "motorboat_identified", tmp_path, SPEEDUP,
+                         speed_m_s=1.0)
+    print(rows)
+    speed, heading = rows["surge m/s"], rows["heading deg"]
+    assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0
+    assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0
