@@ -34,6 +34,9 @@ def _files(tmp: Path) -> dict[str, str]:
     (tmp / "nothing.yaml").write_text("name: nothing\nsteps:\n  - {duration_s: 10}\n")
     (tmp / "two_things.yaml").write_text("name: two\nsteps:\n  - {duration_s: 10, hold: here, surge_m_s: 1.0}\n")
     (tmp / "half_point.yaml").write_text("name: half\nsteps:\n  - {duration_s: 10, lat_deg: 35.0}\n")
+    (tmp / "skeleton.yaml").write_text("name: s\nframe: boat\nmodel: first_order\nlayout: throttle_only\n"
+                                       "actuators: [{name: throttle, servo_function: 70}]\n"
+                                       "surge: {pattern: [{actuator: throttle, weight: 1.0}]}\n")
     (tmp / "header_only").mkdir()
     (tmp / "header_only" / "companion.csv").write_text("t_s,wall_s,step,north_m\n")
     (tmp / "mu_asv_log").mkdir()
@@ -44,7 +47,8 @@ def _files(tmp: Path) -> dict[str, str]:
                                           "too_fast": "too_fast.yaml", "nothing": "nothing.yaml",
                                           "mu_asv_log": "mu_asv_log", "two_things": "two_things.yaml",
                                           "half_point": "half_point.yaml", "header_only": "header_only",
-                                          "markdown": "markdown.yaml"}.items()}
+                                          "markdown": "markdown.yaml",
+                                          "skeleton": "skeleton.yaml"}.items()}
 
 
 def _run(*rest: str) -> list[str]:
@@ -118,14 +122,13 @@ USAGE_CASES = [
      ["sets hold and surge_m_s", "split it into two steps"]),
     ("latitude without longitude", _run(*MU, "--mission", "{half_point}"), 2, ["lat_deg and lon_deg go together"]),
     ("step that sets nothing", _run(*MU, "--mission", "{nothing}"), 2, ["sets nothing", "neutral: yes"]),
-    ("no default mission for the profile", _run("--vehicle", "auv_2dof", "--controller", "auv_surge_roll"), 2,
-     ["has no default mission", "--mission FILE"]),
     ("mavlink joystick without --gcs", _run("--vehicle", "otter", "--controller", "touristant_surge_heading",
                                             "--joystick", "qgc"), 2, ["MANUAL_CONTROL", "add --gcs URL"]),
-    ("steptest on an identified file", ["steptest", "--connect", UNUSED, "--vehicle", "mu_asv_identified", "--log",
-                                        "{empty_dir}"], 2, ["identified first-order file", "physical vehicle file"]),
-    ("identify with an identified file", ["identify", "{empty_dir}", "--vehicle", "mu_asv_identified"], 2,
-     ["identified first-order file"]),
+    # issue 11: steptest and identify take identified and init files (their layout); run refuses a skeleton
+    ("run on an init skeleton", _run("--vehicle", "{skeleton}", "--controller", "motorboat_identified"), 2,
+     ["has no identified E yet", "run companion steptest and companion identify on it first"]),
+    ("identify with an identified file and no log", ["identify", "{empty_dir}", "--vehicle", "mu_asv_identified"], 2,
+     ["no companion.csv in it"]),
     ("identify a mu_asv log as the otter", ["identify", "{mu_asv_log}", "--vehicle", "otter"], 2,
      ["logged for actuators main_port, main_starboard, bow", "left_propeller"]),
     ("identify a log without step tests", ["identify", "{mu_asv_log}", "--vehicle", "mu_asv"], 2,
