@@ -2,6 +2,8 @@
 bundled SITL (ArduPilot 4.7's behaviours: MAV_GCS_SYSID, 50 Hz loop, late EKF GPS use)."""
 from __future__ import annotations
 
+import re
+
 import pytest
 import yaml
 
@@ -66,7 +68,8 @@ def test_differential_thrust_otter_init_steptest_identify_run_on_the_bundled_sit
     print(summary)
     v = load_identified(ident)
     assert v.layout == "differential" and v.yaw.by == "differential" and v.yaw.surge_gain == summary["cruise_gain"]
-    assert "yaw+ 0.2000\n" not in summary["table"] and summary["table"].count("yaw_starboard ") == 4  # rest + cruise
+    # two rudder-less yaw gains, each at rest and at cruise
+    assert len(re.findall(r"^yaw_starboard +0\.[24]000 ", summary["table"], re.M)) == 4
     with SitlProcess("--firmware-version", "4.7", home, vehicle="otter", speedup=SPEEDUP,
                      endpoints=("tcpin:127.0.0.1:0",), exit_after_s=200) as sitl:
         rows = run_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", ident, "motorboat_identified", tmp_path, SPEEDUP,
