@@ -111,6 +111,7 @@ SWEEP_FIRST_GAIN = 0.0125        # 5 us: the real motorboat already does 1 m/s a
 SWEEP_OVERSHOOT = 1.2            # the sweep stops once it passes the fastest speed of interest by 20 %
 SWEEP_MEASURE_FRACTION = 0.4     # a stair's speed: the mean over its last 40 %
 GAIN_MERGE_FRACTION = 0.1        # chosen gains closer than 10 % are one test
+SWEEP_STEADY_FRACTION = 0.03    # a stair is steady once its speed changes < 3 % (or 0.02 m/s) between two windows
 SETTLE_FRACTION = 0.05           # at rest: under 5 % of the last step's top speed (or the sea's noise)
 
 
@@ -156,6 +157,13 @@ def choose_gains(points: list[tuple[float, float]], speeds_m_s, max_gain: float)
     return tuple(out)
 
 
+def sweep_stair_steady(previous_m_s, last_m_s) -> bool:
+    """Two consecutive windows' mean speeds within 3 % (or 0.02 m/s) of each other.  Pure."""
+    a = math.fsum(previous_m_s) / len(previous_m_s)
+    b = math.fsum(last_m_s) / len(last_m_s)
+    return abs(b - a) <= max(0.02, SWEEP_STEADY_FRACTION * abs(b))
+
+
 @dataclass(frozen=True)
 class SeaNoise:
     """What the boat does at rest in this sea (the test's first seconds): a settle step is over
@@ -195,7 +203,8 @@ class LayoutPlan:
     max_gain: float = 0.5
     yaw_gains: tuple[float, ...] = (0.2, 0.4)
     baseline_s: float = 8.0
-    sweep_s: float = 8.0
+    sweep_s: float = 8.0              # each stair at least; then until its speed is steady, at most sweep_max_s
+    sweep_max_s: float = 30.0
     surge_s: float = 20.0
     yaw_s: float = 8.0
     settle_min_s: float = 4.0
@@ -205,7 +214,7 @@ class LayoutPlan:
     def longest_s(self, n_sweep: int, yaw_tests: int) -> float:
         """An upper bound of the whole test (every settle at its bound), for the mission's length."""
         settle = self.settle_max_s
-        return (self.baseline_s + n_sweep * self.sweep_s + settle + len(self.speeds_m_s) * (self.surge_s + settle)
+        return (self.baseline_s + n_sweep * self.sweep_max_s + settle + len(self.speeds_m_s) * (self.surge_s + settle)
                 + yaw_tests * len(self.yaw_gains) * 2 * (self.yaw_s + settle) + 2 * settle + 10.0)
 
 
@@ -239,7 +248,7 @@ class LayoutStepTest:
         self.cruise_gain: float | None = None
         self.noise: SeaNoise | None = None
         self.segments = [_Segment("rest", "baseline", {}, plan.baseline_s, plan.baseline_s)]
-        self.segments += [_Segment(f"sweep {g:.4f}", "sweep", {"surge": g}, plan.sweep_s, plan.sweep_s)
+        self.segments += [_Segment(f"sweep {g:.4f}", "sweep", {"surge": g}, plan.sweep_s, plan.sweep_max_s)
                           for g in self.sweep]
         self._index = 0
         self._start: float | None = None
@@ -298,9 +307,14 @@ class LayoutStepTest:
     def _done(self, seg: _Segment, elapsed: float) -> bool:
         if elapsed < seg.min_s:
             return False
-        if seg.kind not in ("settle", "cruise") or elapsed >= seg.max_s:
+        if seg.kind not in ("settle", "cruise", "sweep") or elapsed >= seg.max_s:
             return True
         t_end = self._samples[-1][0] if self._samples else 0.0
+        if seg.kind == "sweep":   # a slow drive (the mu_asv's 10 s) needs longer stairs than a planing hull
+            w = self.plan.window_s
+            last = [u for t, u, _ in self._samples if t >= t_end - w]
+            prev = [u for t, u, _ in self._samples if t_end - 2 * w <= t < t_end - w]
+            return bool(last and prev) and sweep_stair_steady(prev, last)
         win = [(u, r) for t, u, r in self._samples if t >= t_end - self.plan.window_s]
         noise = self.noise or SeaNoise(QUIET_SURGE_M_S, QUIET_YAW_RATE_RAD_S)
         return noise.quiet([u for u, _ in win], [r for _, r in win], check_surge=seg.kind == "settle",

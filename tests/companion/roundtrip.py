@@ -14,8 +14,8 @@ CLI = [sys.executable, "-m", "companion.cli"]
 # a 0 -> 2 m/s speed step, then a 30 deg heading step at that speed (the autopilot starts
 # pointing north: both round trips boot it with home heading 0)
 MISSION = ("name: round trip\nsteps:\n"
-           "  - {{name: surge step, duration_s: 30, surge_m_s: {u}, heading_deg: here}}\n"
-           "  - {{name: heading +30, duration_s: 30, surge_m_s: {u}, heading_deg: 30}}\n")
+           "  - {{name: surge step, duration_s: {d}, surge_m_s: {u}, heading_deg: here}}\n"
+           "  - {{name: heading +30, duration_s: {d}, surge_m_s: {u}, heading_deg: 30}}\n")
 
 
 def _steps(speed_m_s: float) -> list[dict]:
@@ -46,12 +46,12 @@ def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None, stepte
 
 
 def run_steps(url: str, ident: Path, controller: str, tmp_path: Path, speedup: float, env=None,
-              speed_m_s: float = 2.0) -> dict[str, dict]:
+              speed_m_s: float = 2.0, step_s: float = 30.0) -> dict[str, dict]:
     """The mission on the identified file; each step's row of the demo's report, by quantity."""
     mission = tmp_path / "mission.yaml"
-    mission.write_text(MISSION.format(u=speed_m_s))
+    mission.write_text(MISSION.format(u=speed_m_s, d=step_s))
     _cli(["run", "--connect", url, "--vehicle", str(ident), "--controller", controller, "--mission", str(mission),
           "--log", str(tmp_path / "run"), "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm",
-          "--set-override-timeout"], 240, env)
+          "--set-override-timeout"], 120 + 2 * step_s, env)
     rows = report(tmp_path / "run" / "latest" / "companion.csv", _steps(speed_m_s))
     return {r["quantity"]: r for r in rows}

@@ -104,6 +104,16 @@ def test_sweep_doubles_from_5_us_and_chooses_the_gains_of_the_speeds_of_interest
     assert choose_gains([(0.1, 0.5), (0.5, 1.2)], (1.5, 2.0), 0.5) == (0.5,)
 
 
+def test_a_sweep_stair_lasts_until_its_speed_is_steady():
+    from companion.steptest import sweep_stair_steady
+    assert sweep_stair_steady([1.0] * 10, [1.029] * 10) and not sweep_stair_steady([1.0] * 10, [1.04] * 10)
+    assert sweep_stair_steady([0.0] * 10, [0.019] * 10)       # 0.02 m/s floor near rest (a T200's dead band)
+    # a 10 s drive 8 s into a stair still gains 0.08 of its speed per 2 s: the stair goes on
+    u = lambda t: 1.0 - math.exp(-t / 10.0)  # noqa: E731
+    assert not sweep_stair_steady([u(5 + k / 10) for k in range(20)], [u(7 + k / 10) for k in range(20)])
+    assert sweep_stair_steady([u(26 + k / 10) for k in range(20)], [u(28 + k / 10) for k in range(20)])
+
+
 def test_settle_is_judged_against_the_sea_at_rest_with_a_floor():
     calm = SeaNoise.from_rest([0.0] * 50, [0.0] * 50)
     assert (calm.surge_limit_m_s, calm.yaw_rate_limit_rad_s) == (0.03, 0.01)
