@@ -406,7 +406,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--connect", required=True, type=usage.connect_url)
     p.add_argument("--vehicle", required=True, help="the boat's vehicle file (actuator layout)")
     p.add_argument("--gains", default=usage.gains("0.1641,0.3320,0.5"), type=usage.gains,
-                   help="input gains (seed 002: 42, 85, 128 / 256)")
+                   help="physical vehicle files: input gains (seed 002: 42, 85, 128 / 256); init files sweep instead")
     p.add_argument("--surge-s", type=usage.positive_seconds, default=None,
                    help="each surge step (default 60 s; 20 s from an init file)")
     p.add_argument("--yaw-s", type=usage.positive_seconds, default=None,
