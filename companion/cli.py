@@ -245,9 +245,9 @@ def _cmd_identify(args) -> int:
         from companion.identify import identified_from_layout
         try:
             doc = identified_from_layout(layout, results)
-        except ValueError as exc:
+        except ValueError as exc:   # the log is not a whole step test: nothing written
             print(f"companion identify: {exc}", file=sys.stderr)
-            return EXIT_ABORTED
+            return EXIT_USAGE
         return _write_doc(args, doc)
     acts = [{"name": a.name, "servo_function": a.servo_function} for a in vehicle.actuators]
     mains, bows = main_and_bow_thrusters(vehicle)

@@ -187,7 +187,7 @@ def skeleton_text(layout: Layout, name: str, read: Mapping[str, float], firmware
              "# No E, no time constant, no hull coefficient: `companion steptest --vehicle THIS` then",
              "# `companion identify LOG --vehicle THIS --out FILE` measure them.  Fields marked CHECK are",
              "# guesses from the autopilot's parameters that only you can confirm on the boat.",
-             f"name: {name}",
+             f"name: {q(name)}",
              f"description: {q(f'{name}: {layout.kind} layout read from the autopilot')}",
              f"frame: {layout.frame}", "model: first_order", f"layout: {layout.kind}", "actuators:"]
     for o in layout.outputs:
