@@ -22,6 +22,27 @@ pytestmark = [pytest.mark.integration, pytest.mark.firmware,
                                  "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
 CLI = [sys.executable, "-m", "companion.cli"]
 INSTANCE, PORT, SPEEDUP = 12, 5880, 5.0
+SERIAL1 = 5762 + 10 * INSTANCE
+EKF_POS_HORIZ_ABS, EKF_CONST_POS_MODE = 0x10, 0x80
+
+
+def _wait_ekf_uses_gps(timeout_s: float = 60.0) -> None:
+    """The companion waits for the EKF's GPS use on boats only (a real sub has no GPS under water);
+    the SITL sub has GPS and its speed estimate wanders until the EKF uses it (one run in five
+    measured 0.42-0.52 m/s for a 0.5 m/s set-point), so the test waits, on a second link."""
+    from pymavlink import mavutil
+    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{SERIAL1}", source_system=250, retries=3)
+    try:
+        conn.wait_heartbeat(timeout=10)
+        conn.mav.command_long_send(1, 1, 511, 0, 193, 200_000, 0, 0, 0, 0, 0)   # EKF_STATUS_REPORT 5 Hz
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            m = conn.recv_match(type="EKF_STATUS_REPORT", blocking=True, timeout=0.5)
+            if m is not None and m.flags & EKF_POS_HORIZ_ABS and not m.flags & EKF_CONST_POS_MODE:
+                return
+        pytest.fail(f"ArduSub's EKF did not use GPS within {timeout_s:g} s")
+    finally:
+        conn.close()
 
 
 def _second_half_mean(c, name, column):
@@ -45,6 +66,7 @@ def test_ardusub_vectored_init_and_surge_roll_on_the_real_firmware(tmp_path):
         r = subprocess.run(CLI + ["init", "--connect", url, "--out", str(tmp_path / "sub.yaml")], capture_output=True,
                            text=True, timeout=60, env=env)
         assert r.returncode == 0, r.stderr
+        _wait_ekf_uses_gps()
         doc = yaml.safe_load((tmp_path / "sub.yaml").read_text())
         assert doc["layout"] == "vectored" and [a["servo_function"] for a in doc["actuators"]] == [33, 34]
         r = subprocess.run(CLI + ["run", "--connect", url, "--vehicle", "auv_2dof", "--controller",
