@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from companion.demo import report
+from smc_tools.demo import report
 
 CLI = [sys.executable, "-m", "companion.cli"]
 # a 0 -> 2 m/s speed step, then a 30 deg heading step at that speed (the autopilot starts
