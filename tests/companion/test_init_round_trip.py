@@ -11,7 +11,9 @@ from companion.config.identified import load_identified
 from tests.companion.roundtrip import identify_by_steps, run_steps
 from tests.sitl.sitl_process import SitlProcess
 
-SPEEDUP = 10.0
+# 5x, not 10x: step tests abort on any fault by design, and on this shared machine a stall longer
+# than 0.5 s / speedup reads as stale attitude (one 10x run of several aborted in the sweep)
+SPEEDUP = 5.0
 
 
 @pytest.mark.integration
