@@ -1,0 +1,82 @@
+"""The rudder motorboat from nothing: companion init -> steptest -> identify -> run on the
+bundled SITL (ArduPilot 4.7's behaviours: MAV_GCS_SYSID, 50 Hz loop, late EKF GPS use)."""
+from __future__ import annotations
+
+import re
+
+import pytest
+import yaml
+
+from companion.config.identified import load_identified
+from tests.companion.roundtrip import identify_by_steps, run_steps
+from tests.sitl.sitl_process import SitlProcess
+
+# 5x, not 10x: step tests abort on any fault by design, and on this shared machine a stall longer
+# than 0.5 s / speedup reads as stale attitude (one 10x run of several aborted in the sweep)
+SPEEDUP = 5.0
+
+
+@pytest.mark.integration
+def test_motorboat_init_steptest_identify_run_on_the_bundled_sitl(tmp_path):
+    with SitlProcess("--firmware-version", "4.7", "--home=-35.363261,149.165230,584,0", vehicle="motorboat",
+                     speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",), exit_after_s=300) as sitl:
+        url = f"tcp:127.0.0.1:{sitl.tcp_port}"
+        init = tmp_path / "boat.yaml"
+        ident, summary = identify_by_steps(url, tmp_path, SPEEDUP)
+    print(summary)
+    skeleton = yaml.safe_load(init.read_text())
+    assert skeleton["layout"] == "rudder_throttle" and "e_positive_per_gain" not in skeleton["surge"]
+    v = load_identified(ident)
+    # the sweep found the speeds of interest: one surge step per 1, 2, 3 m/s, the cruise at 2 m/s
+    assert len(summary["surge_gains"]) == 3 and summary["cruise_gain"] == summary["surge_gains"][1]
+    assert [p.gain for p in v.surge.e_curve] == summary["surge_gains"]
+    e = [p.e_per_gain for p in v.surge.e_curve]
+    assert e[0] > e[1] > e[2]            # speed ~ sqrt(gain): E per gain falls with the gain
+    assert v.yaw.by == "rudder" and v.yaw.surge_gain == summary["cruise_gain"] and v.yaw.e_positive_per_gain > 0
+    with SitlProcess("--firmware-version", "4.7", "--home=-35.363261,149.165230,584,0", vehicle="motorboat",
+                     speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",), exit_after_s=200) as sitl:
+        rows = run_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", ident, "motorboat_identified", tmp_path, SPEEDUP)
+    print(rows)
+    speed, heading = rows["surge m/s"], rows["heading deg"]
+    assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0
+    assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("vehicle, layout, yaw", [("motorboat", "rudder_throttle", ["rudder"]),
+                                                  ("otter", "differential", ["main_port", "main_starboard"]),
+                                                  ("mu_asv", "mains_lateral", ["bow"])])
+def test_init_reads_each_bundled_layout_from_the_autopilot(tmp_path, vehicle, layout, yaw):
+    import subprocess
+    import sys
+    with SitlProcess("--firmware-version", "4.7", vehicle=vehicle, speedup=5.0, endpoints=("tcpin:127.0.0.1:0",),
+                     exit_after_s=60) as sitl:
+        r = subprocess.run([sys.executable, "-m", "companion.cli", "init", "--connect", f"tcp:127.0.0.1:{sitl.tcp_port}",
+                            "--out", str(tmp_path / "boat.yaml")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    doc = yaml.safe_load((tmp_path / "boat.yaml").read_text())
+    assert doc["layout"] == layout and [p["actuator"] for p in doc["yaw"]["pattern"]] == yaw
+
+
+@pytest.mark.integration
+def test_differential_thrust_otter_init_steptest_identify_run_on_the_bundled_sitl(tmp_path):
+    """Skid steering: yaw is step-tested at rest and at cruise (1 m/s: the otter's T200s reach 1.9 m/s
+    at gain 0.5), identified at cruise; a 1 m/s step and a 30 deg heading step on what was identified."""
+    home = "--home=-35.363261,149.165230,584,0"
+    with SitlProcess("--firmware-version", "4.7", home, vehicle="otter", speedup=SPEEDUP,
+                     endpoints=("tcpin:127.0.0.1:0",), exit_after_s=300) as sitl:
+        ident, summary = identify_by_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", tmp_path, SPEEDUP,
+                                           steptest_args=("--speeds", "0.5,1,1.5", "--cruise-m-s", "1.0"))
+    print(summary)
+    v = load_identified(ident)
+    assert v.layout == "differential" and v.yaw.by == "differential" and v.yaw.surge_gain == summary["cruise_gain"]
+    # two rudder-less yaw gains, each at rest and at cruise
+    assert len(re.findall(r"^yaw_starboard +0\.[24]000 ", summary["table"], re.M)) == 4
+    with SitlProcess("--firmware-version", "4.7", home, vehicle="otter", speedup=SPEEDUP,
+                     endpoints=("tcpin:127.0.0.1:0",), exit_after_s=200) as sitl:
+        rows = run_steps(f"tcp:127.0.0.1:{sitl.tcp_port}", ident, "motorboat_identified", tmp_path, SPEEDUP,
+                         speed_m_s=1.0)
+    print(rows)
+    speed, heading = rows["surge m/s"], rows["heading deg"]
+    assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0
+    assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0
