@@ -70,7 +70,7 @@ class MemoryAutopilotLink(AutopilotLink):
 
 
 class SimWorld:
-    def __init__(self, vehicle: str = "otter", controller: str = "touristant_surge_heading", steps=None,
+    def __init__(self, vehicle: str = "otter", controller: str = "otter_surge_heading", steps=None,
                  params: dict | None = None, **companion_kw):
         self.ap = Autopilot(load_vehicle(vehicle))
         for name, value in (params or {}).items():

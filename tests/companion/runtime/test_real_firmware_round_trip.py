@@ -25,7 +25,7 @@ from tests.sitl.sitl_process import gcs_env
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
                                  "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
-SPEEDUP = 8.0
+SPEEDUP = 5.0   # 8x aborted once mid-sweep while the full suite loaded the machine
 HOME_NORTH = "-35.363261,149.165230,584,0"   # run-sitl's home, pointing north: the 30 deg step is to 30 deg
 
 
