@@ -83,11 +83,14 @@ class Handshake:
         that never answers is simply absent; a required one is refused with the right words."""
         mav, tgt, clock, params = self.link.mav, self.link.target_system, self.clock, self.tel.params
         wanted = list(dict.fromkeys(list(names) + list(optional)))
+        required = set(names)
         asks = {n: 0 for n in wanted}
         answered_before = len(params)
         deadline = clock.wall() + timeout_s
         while clock.wall() < deadline:
-            pending = [n for n in wanted if n not in params and asks[n] < PARAM_ASKS]
+            # a required name is asked again until the deadline: over a lossy radio four silent
+            # asks are not proof that it is absent (20 % loss each way loses 36 % of the round trips)
+            pending = [n for n in wanted if n not in params and (asks[n] < PARAM_ASKS or n in required)]
             if not pending:
                 break
             batch = sorted(pending, key=lambda n: asks[n])[:PARAM_BATCH]
@@ -106,7 +109,7 @@ class Handshake:
         missing = [n for n in names if n not in params]
         if missing:
             answered_any = len(params) > answered_before or any(n in params for n in wanted)
-            raise StartupError(firmware.missing_params_message(missing, answered_any, PARAM_ASKS))
+            raise StartupError(firmware.missing_params_message(missing, answered_any, max(asks[n] for n in missing)))
 
     def shorten_override_timeout(self, period_s: float) -> None:
         """--set-override-timeout: PARAM_SET RC_OVERRIDE_TIME to the safe value when it is longer,
