@@ -31,8 +31,9 @@ source: >
   (its angle off the bow) / 20 s (p95 4.3 m over the first 150 s, the bow 89 deg round; beam-on to
   10 m/s wind over MAVLink: worst 5.2 m, then 1.9 m).  10 s rang (+-30 deg); pointing the bow
   straight at the force is unstable on this long hull.
-  thruster_dead_zone 0.01: commands under 1 % of a T200's thrust stay neutral instead of jumping
-  its +-36 us dead band on every sign change of the sensor noise.
+  thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
+  its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
+  at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}
 yaw_rate: {law: dob, eta: 2.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 0.3}
 heading: {gain_per_s: 0.5, max_yaw_rate_deg_s: 20}
@@ -42,6 +43,6 @@ station:
   actuator_time_constant_s: 2.0
   fast_response_time_s: 0.15
   weathervane_time_constant_s: 20.0
-  thruster_dead_zone: 0.01
+  thruster_dead_zone: 0.02
   lateral_weight: 0.05
 safety: {on_cannot_hold: into_wind}
