@@ -3,13 +3,15 @@ parameters and write the identified-vehicle skeleton for the layout found (the d
 ``companion.layout``'s; this is the shell: the link, PARAM_REQUEST_LIST, the file)."""
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from pymavlink import mavutil
 
 from companion.layout import LayoutError, detect, relevant_params, skeleton_text
+from companion.runtime.clock import WallClock
 from companion.runtime.link import MAV_COMP_ID_ONBOARD_COMPUTER, pymavlink_url
+
+_CLOCK = WallClock()   # the one clock module: init waits on wall time
 
 HEARTBEAT_WAIT_S = 30.0
 PARAM_QUIET_S = 2.0          # no PARAM_VALUE for this long: ask the missing ones by index
@@ -35,8 +37,8 @@ def read_parameters(url: str, sysid: int = 255, heartbeat_wait_s: float = HEARTB
         raise InitRefused(f"cannot open {url}: {exc.strerror or exc}") from None
     try:
         hb = None
-        deadline = time.monotonic() + heartbeat_wait_s
-        while time.monotonic() < deadline and hb is None:
+        deadline = _CLOCK.now() + heartbeat_wait_s
+        while _CLOCK.now() < deadline and hb is None:
             # a udpin link learns its peer from the first frame; our heartbeat makes a udpout peer talk
             conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavutil.mavlink.MAV_AUTOPILOT_INVALID,
                                     0, 0, 0)
@@ -57,11 +59,11 @@ def read_parameters(url: str, sysid: int = 255, heartbeat_wait_s: float = HEARTB
         by_index: set[int] = set()
         count = None
         conn.mav.param_request_list_send(tgt, 1)
-        last = time.monotonic()
+        last = _CLOCK.now()
         end = last + total_s
-        while time.monotonic() < end:
+        while _CLOCK.now() < end:
             m = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
-            now = time.monotonic()
+            now = _CLOCK.now()
             if m is not None and m.get_srcSystem() == tgt:
                 params[m.param_id] = float(m.param_value)
                 count = m.param_count
