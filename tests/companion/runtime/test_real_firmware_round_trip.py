@@ -8,7 +8,6 @@ and 11 (TCP 5860, 5870), each started in a temporary working folder and stopped 
 """
 from __future__ import annotations
 
-import signal
 import socket
 import subprocess
 import time
@@ -19,7 +18,7 @@ import yaml
 
 from companion.config.identified import load_identified
 from tests.companion.roundtrip import identify_by_steps, run_steps
-from tests.companion.runtime.test_real_firmware import ARDUPILOT, _listening
+from tests.companion.runtime.test_real_firmware import ARDUPILOT, Firmware, _listening
 from tests.sitl.sitl_process import gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
@@ -57,21 +56,8 @@ class Rover:
     def url(self) -> str:
         return f"tcp:127.0.0.1:{self.port}"
 
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.log.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.stop()
+    # stopping and the context manager: the same as the plumbing tests' firmware
+    stop, __enter__, __exit__ = Firmware.stop, Firmware.__enter__, Firmware.__exit__
 
 
 def test_real_motorboat_init_steptest_identify_then_run_meets_the_issue_targets(tmp_path):
