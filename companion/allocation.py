@@ -23,6 +23,7 @@ from companion.thruster_data import (PWM_HALF_RANGE_US, PWM_MAX_US, PWM_MIN_US, 
                                      t200_curve, t200_max_thrust_n)
 
 DOFS = ("X", "Y", "N", "K")
+N_INDEX = DOFS.index("N")
 
 
 @dataclass(frozen=True)
@@ -75,12 +76,21 @@ class AllocationResult:
     applied: dict[str, float]           # per loop input: what the actuators deliver by the model (observers)
 
 
+def _largest_fitting_scale(fixed, part, lo, hi) -> float:
+    """The largest s in [0, 1] with lo <= fixed + s part <= hi (0 when none fits)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        room = np.where(part > 0, (hi - fixed) / part, np.where(part < 0, (lo - fixed) / part, np.inf))
+    return float(np.clip(np.min(room), 0.0, 1.0))
+
+
 class ForceAllocator:
     """Pure apart from its model of the actuators' own state (thrust lags), which it returns."""
 
     def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
-                 dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0, fast_response_time_s: float = 0.0):
+                 dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0, fast_response_time_s: float = 0.0,
+                 steering_priority: float = 0.5):
         self.vehicle = vehicle
+        self.steering_priority = steering_priority
         self.rudder_min_speed_m_s = rudder_min_speed_m_s
         self.sway_weight = sway_weight
         self.response_time_s = response_time_s
@@ -152,7 +162,32 @@ class ForceAllocator:
             gain = np.linalg.solve(bw.T @ bw + 1e-9 * np.eye(b.shape[1]), bw.T * w)
             if key is not None:
                 self._cache[key] = gain
-        return np.minimum(np.maximum(gain @ tau, lo), hi)
+        u = gain @ tau
+        if self.steering_priority < 1.0 and tau[N_INDEX] != 0.0 and ((u < lo).any() or (u > hi).any()):
+            u = self._yaw_shed(gain, b, tau, lo, hi)
+        return np.minimum(np.maximum(u, lo), hi)
+
+    def _yaw_shed(self, gain, b, tau, lo, hi):
+        """Saturated: the yaw moment is scaled down until the rest fits, but to no less than
+        ``steering_priority`` of the yaw authority (ArduPilot's MOT_STR_THR_MIX on a skid-steered
+        boat: full steering is the actuators' whole differential).  Clipping each thruster alone
+        instead spends the whole differential on yaw: a skid-steered boat turning in head seas
+        then has no thrust left and is pushed astern.  The solution is linear in the scale, so
+        the largest scale that fits is found in closed form; when even the floor does not fit
+        beside the thrust, the thrust is cut instead (as ArduPilot scales throttle down)."""
+        base = tau.copy()
+        base[N_INDEX] = 0.0
+        a, per_scale = gain @ base, gain[:, N_INDEX] * tau[N_INDEX]
+        fits = _largest_fitting_scale(a, per_scale, lo, hi)
+        authority = float(np.abs(b[N_INDEX]) @ np.minimum(hi, -lo))
+        floor = self.steering_priority * min(1.0, authority / abs(tau[N_INDEX]))
+        if fits >= floor:
+            return a + fits * per_scale
+        # the steering's floor does not fit beside the rest: keep it, and cut the rest instead
+        turn = floor * per_scale
+        rest = _largest_fitting_scale(turn, a, lo, hi)
+        return turn + rest * a
+
 
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
                  thrust_state: np.ndarray, dt: float) -> tuple[AllocationResult, np.ndarray]:

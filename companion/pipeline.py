@@ -148,7 +148,8 @@ class Pipeline:
             self.allocator = ForceAllocator(model_vehicle, controller.station.actuator_time_constant_s,
                                             controller.station.lateral_weight, controller.station.thruster_dead_zone,
                                             controller.station.rudder_min_speed_m_s,
-                                            controller.station.fast_response_time_s)
+                                            controller.station.fast_response_time_s,
+                                            controller.station.steering_priority)
         self.reset()
 
     def manual(self, cmd, nav: NavEstimate, dt: float) -> tuple[float, ...]:

@@ -89,6 +89,21 @@ def wave_force_amplitudes(c: WaveComponents, draft_m: float) -> tuple[np.ndarray
     return accel, accel * c.wavenumber_rad_m
 
 
+def _length_averaging(x):
+    """Over a hull of length L, a component of along-hull wavenumber k_x has its pressure summed
+    over the hull: with x = k_x L / 2 the lateral force scales by sin(x)/x and the yaw moment (its
+    first moment, L^2/12 k_x for a long wave) by 3 (sin x - x cos x) / x^3.  Both are 1 for waves
+    long against the hull and fall off for short ones, which push one part of the hull one way
+    and the next the other way (a ripple of 1 cm and 0.5 m length, Tp 0.6 s, otherwise threw the
+    otter's heading about by +-25 deg/s: its particle accelerations grow as omega^2)."""
+    ax = np.abs(x)
+    small = ax < 1e-3
+    safe = np.where(small, 1.0, ax)
+    force = np.where(small, 1.0 - ax * ax / 6.0, np.sin(safe) / safe)
+    moment = np.where(small, 1.0 - ax * ax / 10.0, 3.0 * (np.sin(safe) - safe * np.cos(safe)) / safe ** 3)
+    return force, moment
+
+
 def wave_forces(t_s, north_m, east_m, heading_rad, accel_amp, slope_amp, omega, k, phase, propagation_rad,
                 sum_a2, surge_mass_kg, sway_mass_kg, length_m, beam_m, drift_coefficient):
     """First-order and mean drift wave forces in body axes (X, Y in N, N in N m).
@@ -96,16 +111,20 @@ def wave_forces(t_s, north_m, east_m, heading_rad, accel_amp, slope_amp, omega, 
     First order: a hull short against the wave length feels the horizontal particle
     acceleration a = omega^2 A e^(-k T/2) sin(theta) times its mass plus added mass (Froude-
     Krylov + diffraction, the Morison inertia regime); the yaw moment is the first moment of
-    the lateral force along the hull, (m - Y_vdot) a_y k cos(beta_r) L^2 / 12.
+    the lateral force along the hull, (m - Y_vdot) a_y k cos(beta_r) L^2 / 12.  Waves not long
+    against the hull are averaged over its length and beam (``_length_averaging``: the pressure
+    summed over a rectangular waterplane).
     Mean drift: 1/2 rho g R^2 sum A_k^2 on the projected length, along the propagation
     direction; it grows with Hs^2 because sum A_k^2 = Hs^2 / 8.
     Arrays: amplitudes/omega/k/phase (K,) or (N, K); positions floats or (N,).
     """
     theta = phase_at(t_s, north_m, east_m, omega, k, phase, propagation_rad)
-    accel = np.sum(accel_amp * np.sin(theta), axis=-1)
-    slope_moment = np.sum(slope_amp * np.cos(theta), axis=-1)
     beta_r = propagation_rad - heading_rad
     cb, sb = np.cos(beta_r), np.sin(beta_r)
+    along, turning = _length_averaging(k * (0.5 * length_m) * np.asarray(cb)[..., None])
+    across, _ = _length_averaging(k * (0.5 * beam_m) * np.asarray(sb)[..., None])
+    accel = np.sum(accel_amp * along * across * np.sin(theta), axis=-1)
+    slope_moment = np.sum(slope_amp * turning * across * np.cos(theta), axis=-1)
     drift = 0.5 * RHO_WATER_KG_M3 * GRAVITY_M_S2 * drift_coefficient * sum_a2 * (
         length_m * np.abs(sb) + beam_m * np.abs(cb))
     x = surge_mass_kg * accel * cb + drift * cb

@@ -125,6 +125,10 @@ class StationKeeping:
                                              "this speed: nearly stopped, dividing a moment by u^2 would throw the "
                                              "rudder hard over for any command (and propeller wash, which the "
                                              "model does not know, makes it bite there)")
+    steering_priority: float = number(0.0, 1.0, default=0.5,
+                                      doc="when the thrusters cannot give both, the yaw moment is cut to no less "
+                                          "than this share so the thrust stays (ArduPilot's MOT_STR_THR_MIX, "
+                                          "default 0.5 there too); 1 = yaw first, each thruster clipped alone")
     lateral_weight: float = number(0.0, 1.0, default=1.0,
                                    doc="allocation priority of the sway force against yaw (a bow thruster "
                                        "that also yaws the hull gets little)")

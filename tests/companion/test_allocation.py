@@ -29,6 +29,28 @@ def test_otter_skid_allocation_is_exact_and_reports_limits():
     assert res.limits["X"] == 1 and max(res.outputs) == pytest.approx(48.0)
 
 
+def test_saturated_skid_turn_keeps_the_thrust_and_half_the_steering():
+    """X 60 N with N 100 N m on the otter (2 x 48 N ahead, 37 N astern, arms 0.395 m: 38 N m of
+    yaw either way): clipping each thruster alone (priority 1) leaves 11 N of thrust; ArduPilot's
+    MOT_STR_THR_MIX-like default 0.5 keeps the thrust and half the steering authority."""
+    v = load_vehicle("otter")
+    authority = 0.395 * 2 * 37.0   # either way: each thruster to its smaller limit
+    yaw_first, _ = ForceAllocator(v, steering_priority=1.0).allocate((60.0, 0.0, 100.0, 0.0), ("X", "N"), 1.0,
+                                                                    ForceAllocator(v).initial_state(), 0.02)
+    left, right = yaw_first.outputs
+    assert (left, right) == (pytest.approx(48.0), pytest.approx(-37.0))   # all differential, 11 N ahead
+    mixed, _ = ForceAllocator(v).allocate((60.0, 0.0, 100.0, 0.0), ("X", "N"), 1.0,
+                                          ForceAllocator(v).initial_state(), 0.02)
+    left, right = mixed.outputs
+    assert 0.395 * (left - right) == pytest.approx(0.5 * authority, rel=1e-6)   # the floor: half the authority
+    assert left == pytest.approx(48.0) and left + right > 58.0   # the thrust cut only as far as the floor needs
+    assert mixed.limits["N"] == 1                                # the yaw loop's integral freezes
+    # a turn that fits beside the thrust is not cut
+    small, _ = ForceAllocator(v).allocate((60.0, 0.0, 5.0, 0.0), ("X", "N"), 1.0, ForceAllocator(v).initial_state(),
+                                          0.02)
+    assert 0.395 * (small.outputs[0] - small.outputs[1]) == pytest.approx(5.0, rel=1e-6)
+
+
 def test_mu_asv_slow_mains_serve_surge_and_the_bow_yaws():
     v = load_vehicle("mu_asv")
     alloc = ForceAllocator(v, response_time_s=2.0, sway_weight=0.05)

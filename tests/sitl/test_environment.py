@@ -74,8 +74,8 @@ def test_default_peak_period_grows_with_hs():
     assert EnvironmentConfig(wave_hs_m=0.25).peak_period_s == pytest.approx(2.51, abs=0.01)
 
 
-def _mean_wave_force(hs, heading=0.0, waves_from=0.0, vehicle=OTTER):
-    env = EnvironmentConfig(wave_hs_m=hs, wave_from_deg=waves_from, wave_peak_period_s=3.0)
+def _mean_wave_force(hs, heading=0.0, waves_from=0.0, vehicle=OTTER, tp_s=3.0):
+    env = EnvironmentConfig(wave_hs_m=hs, wave_from_deg=waves_from, wave_peak_period_s=tp_s)
     w = realize(env, 5).waves
     amps = wave_force_amplitudes(w, vehicle.hull.draft_m)
     t = np.arange(0.0, 1200.0, 0.1)
@@ -118,3 +118,38 @@ def test_gusts_have_the_configured_standard_deviation():
     series = np.array([gust_m_s(tk, g.amplitude_m_s, g.omega_rad_s, g.phase_rad) for tk in t])
     assert np.std(series) == pytest.approx(1.5, rel=0.10)
     assert abs(np.mean(series)) < 0.15
+
+
+def test_length_averaging_is_one_for_long_waves_and_falls_for_short():
+    from sitl.waves import _length_averaging
+    force, moment = _length_averaging(np.array([0.0, 1e-4, 0.5, math.pi, 10.0]))
+    assert force[:2] == pytest.approx([1.0, 1.0], abs=1e-8) and moment[:2] == pytest.approx([1.0, 1.0], abs=1e-8)
+    assert force[2] == pytest.approx(math.sin(0.5) / 0.5, rel=1e-12)
+    assert moment[2] == pytest.approx(3 * (math.sin(0.5) - 0.5 * math.cos(0.5)) / 0.5 ** 3, rel=1e-12)
+    assert abs(force[3]) < 1e-12              # a whole wave length on the hull: no net force
+    assert abs(force[4]) < 0.06 and abs(moment[4]) < 0.04
+
+
+def test_a_ripple_hardly_moves_the_hull_while_long_waves_do():
+    """Hs 1.3 cm at the default Tp (0.57 s, 0.5 m long): the unaveraged first moment threw the
+    otter's heading about by +-25 deg/s; summed over the 2 m hull it is a few per cent of that."""
+    hs = 0.013
+    _, (sx, sy, sn) = _mean_wave_force(hs, waves_from=45.0, tp_s=5.0 * math.sqrt(hs))
+    # the same ripple without the averaging: the hull taken as a point (length and beam ~0)
+    env = EnvironmentConfig(wave_hs_m=hs, wave_from_deg=45.0, wave_peak_period_s=5.0 * math.sqrt(hs))
+    w = realize(env, 5).waves
+    amps = wave_force_amplitudes(w, OTTER.hull.draft_m)
+    t = np.arange(0.0, 300.0, 0.1)
+    point = np.array([wave_forces(tk, 0.0, 0.0, 0.0, *amps, w.omega_rad_s, w.wavenumber_rad_m, w.phase_rad,
+                                  w.propagation_rad, w.sum_amplitude_sq_m2, surge_mass_kg=100.0, sway_mass_kg=200.0,
+                                  length_m=1e-6, beam_m=1e-6, drift_coefficient=0.2) for tk in t])
+    assert sy < 0.15 * point[:, 1].std()
+    # long waves (Tp 8 s, 100 m) on the same hull: as before, within 1 %
+    (_, _, _), (lx, ly, ln) = _mean_wave_force(0.5, waves_from=45.0, tp_s=8.0)
+    amps8 = EnvironmentConfig(wave_hs_m=0.5, wave_from_deg=45.0, wave_peak_period_s=8.0)
+    w8 = realize(amps8, 5).waves
+    a8 = wave_force_amplitudes(w8, OTTER.hull.draft_m)
+    t8 = np.arange(0.0, 1200.0, 0.1)
+    raw_y = np.array([np.sum(200.0 * a8[0] * np.sin(w8.wavenumber_rad_m * 0.0 - w8.omega_rad_s * tk + w8.phase_rad))
+                      * math.sin(w8.propagation_rad) for tk in t8])
+    assert ly == pytest.approx(raw_y.std(), rel=0.01)
