@@ -23,7 +23,7 @@ from sitl.actuators import (interp_scalar, lag_factor, normalized_pwm, rudder_co
                             thrust_table, thruster_geometry)
 from sitl.environment import EnvironmentConfig, EnvironmentRealization, realize
 from sitl.hull import COEFFICIENT_NAMES, hull_coefficients, rk4_step, sway_yaw_mass, wind_force
-from sitl.waves import wave_force_amplitudes, wave_forces
+from sitl.waves import drift_amplitude_sq_m2, wave_force_amplitudes, wave_forces
 from sitl.wind import air_velocity_ned, gust_m_s
 
 DEFAULT_DT_S = 0.01
@@ -113,6 +113,7 @@ class Vessel:
         self.realization: EnvironmentRealization = realize(self.environment, self.seed)
         if self.realization.waves is not None:
             self._wave_amps = wave_force_amplitudes(self.realization.waves, self.vehicle.hull.draft_m)
+            self._drift_a2 = drift_amplitude_sq_m2(self.realization.waves, self.vehicle.hull.draft_m)
         self.state = [0.0] * STATE_SIZE if state is None else [float(s) for s in state]
         self.actuator_outputs = [0.0] * len(self._acts)  # N, rad or N m per actuator
         self.time_s = 0.0
@@ -133,7 +134,7 @@ class Vessel:
         w = self.realization.waves
         if w is not None and k % self._wave_every == 0:
             wx, wy, wn = wave_forces(t, x[0], x[1], x[2], *self._wave_amps, w.omega_rad_s, w.wavenumber_rad_m,
-                                     w.phase_rad, w.propagation_rad, w.sum_amplitude_sq_m2, **self._wave_p)
+                                     w.phase_rad, w.propagation_rad, self._drift_a2, **self._wave_p)
             self._wave = (float(wx), float(wy), float(wn))
         f["wave_x"], f["wave_y"], f["wave_n"] = self._wave
 
@@ -258,6 +259,8 @@ class VesselBatch:
             amps = [wave_force_amplitudes(r.waves, v.hull.draft_m) for r, v in zip(reals, self.vehicles)]
             self._waves["accel_amp"] = np.stack([a[0] for a in amps])
             self._waves["slope_amp"] = np.stack([a[1] for a in amps])
+            self._waves["sum_a2"] = np.array([drift_amplitude_sq_m2(r.waves, v.hull.draft_m)
+                                              for r, v in zip(reals, self.vehicles)])
         self._gusts = self._stack_components([r.gusts for r in reals], "gusts")
         self.state = np.zeros((STATE_SIZE, self.n)) if states is None else np.array(states, dtype=float)
         self.actuator_outputs = np.zeros((len(self._acts), self.n))
@@ -279,7 +282,7 @@ class VesselBatch:
                 raise ValueError("all environments of a batch need the same wave direction")
             return {"omega": np.stack([c.omega_rad_s for c in comps]),
                     "k": np.stack([c.wavenumber_rad_m for c in comps]), "phase": np.stack([c.phase_rad for c in comps]),
-                    "prop": props.pop(), "sum_a2": np.array([c.sum_amplitude_sq_m2 for c in comps])}
+                    "prop": props.pop()}
         return {"amp": np.stack([c.amplitude_m_s for c in comps]), "omega": np.stack([c.omega_rad_s for c in comps]),
                 "phase": np.stack([c.phase_rad for c in comps])}
 

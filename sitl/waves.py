@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import special
 
 from companion.frames import GRAVITY_M_S2, RHO_WATER_KG_M3
 
@@ -71,6 +72,22 @@ def synthesize(hs_m: float, tp_s: float, spectrum: str, n_components: int, propa
     )
 
 
+def reflection_sq(k_draft):
+    """Share of a wave's energy a wall-sided hull of draft T reflects, R^2, at k T: Ursell's fixed
+    vertical barrier in deep water (Proc. Cambridge Phil. Soc. 43, 1947: R = pi I1(kT) /
+    sqrt(pi^2 I1(kT)^2 + K1(kT)^2)).  Long waves pass under a shallow hull (R ~ pi (kT)^2 / 2),
+    short ones are sent back (R -> 1): the mean drift force 1/2 rho g R^2 A^2 is a short-wave
+    force, about nothing for a 0.2 m draft in 20 m waves."""
+    x = np.maximum(np.asarray(k_draft, float), 1e-9)
+    pi_i1, k1 = math.pi * special.i1e(x), special.k1e(x) * np.exp(-2.0 * x)   # both scaled by e^-x
+    return pi_i1 ** 2 / (pi_i1 ** 2 + k1 ** 2)
+
+
+def drift_amplitude_sq_m2(c: WaveComponents, draft_m: float) -> float:
+    """sum R_k^2 A_k^2 over the components: what drives the mean drift force on this draft."""
+    return float(np.sum(reflection_sq(c.wavenumber_rad_m * draft_m) * c.amplitude_m ** 2))
+
+
 def phase_at(t_s, north_m, east_m, comps_omega, comps_k, comps_phase, propagation_rad):
     """Phase of every component at the given positions; positions may be floats or (N,) arrays."""
     along = np.asarray(north_m * math.cos(propagation_rad) + east_m * math.sin(propagation_rad))
@@ -114,8 +131,9 @@ def wave_forces(t_s, north_m, east_m, heading_rad, accel_amp, slope_amp, omega, 
     the lateral force along the hull, (m - Y_vdot) a_y k cos(beta_r) L^2 / 12.  Waves not long
     against the hull are averaged over its length and beam (``_length_averaging``: the pressure
     summed over a rectangular waterplane).
-    Mean drift: 1/2 rho g R^2 sum A_k^2 on the projected length, along the propagation
-    direction; it grows with Hs^2 because sum A_k^2 = Hs^2 / 8.
+    Mean drift: 1/2 rho g C sum R_k^2 A_k^2 on the projected length, along the propagation
+    direction (``sum_a2`` = sum R_k^2 A_k^2 from ``drift_amplitude_sq_m2``; C, the hull's
+    drift_coefficient, scales the wall's reflection to its shape); it grows with Hs^2.
     Arrays: amplitudes/omega/k/phase (K,) or (N, K); positions floats or (N,).
     """
     theta = phase_at(t_s, north_m, east_m, omega, k, phase, propagation_rad)

@@ -96,7 +96,9 @@ class Windage:
 @dataclass(frozen=True, kw_only=True)
 class WaveResponse:
     drift_coefficient: float = number(0.0, 1.0, default=0.0,
-                                      doc="R^2, squared reflection coefficient of the hull side (mean drift)")
+                                      doc="R^2, squared reflection coefficient of the hull side in short waves (mean "
+                                          "drift); longer waves pass under the hull and are reflected less, by "
+                                          "Ursell's barrier R^2(k draft) (sitl/waves.py reflection_sq)")
     source: str = text(default="")
 
 

@@ -10,7 +10,7 @@ source: >
   saturation), no wave filter (it doubled the overshoot in following seas).  Yaw (differential thrust, m33 = 54 kg m^2): eta/phi = 2 /s,
   observer 1 rad/s; heading loop 0.8 /s, at most 30 deg/s.  The linear thrust curve's 20 us dead
   band is jumped for any command over 1 % of full thrust (thruster_dead_zone).
-surge: {law: dob, eta: 0.3, phi: 0.3, observer_bandwidth_rad_s: 0.2, reference_time_constant_s: 3}
+surge: {law: dob, eta: 0.3, phi: 0.6, observer_bandwidth_rad_s: 0.2, reference_time_constant_s: 3}
 yaw_rate: {law: dob, eta: 1.0, phi: 0.5, boundary: sat, observer_bandwidth_rad_s: 1.0}
 heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 30}
 station:

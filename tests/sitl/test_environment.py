@@ -153,3 +153,16 @@ def test_a_ripple_hardly_moves_the_hull_while_long_waves_do():
     raw_y = np.array([np.sum(200.0 * a8[0] * np.sin(w8.wavenumber_rad_m * 0.0 - w8.omega_rad_s * tk + w8.phase_rad))
                       * math.sin(w8.propagation_rad) for tk in t8])
     assert ly == pytest.approx(raw_y.std(), rel=0.01)
+
+
+def test_mean_drift_is_a_short_wave_force():
+    """Ursell's barrier: R^2 ~ (pi/2 (kT)^2)^2 for long waves, -> 1 for short ones; a 0.2 m draft
+    in a Tp 3.5 s sea (20 m waves) is pushed by well under 1 % of what a wall would be."""
+    from sitl.waves import drift_amplitude_sq_m2, reflection_sq
+    r = reflection_sq(np.array([0.01, 0.066, 1.0, 5.0]))
+    assert r[0] == pytest.approx((math.pi / 2 * 0.01 ** 2) ** 2, rel=1e-3)
+    assert r[1] < 1e-4 and 0.85 < r[2] < 0.95 and r[3] > 0.9999
+    long_sea = realize(EnvironmentConfig(wave_hs_m=0.5, wave_peak_period_s=3.5), 5).waves
+    assert drift_amplitude_sq_m2(long_sea, 0.2) < 0.01 * long_sea.sum_amplitude_sq_m2
+    short_sea = realize(EnvironmentConfig(wave_hs_m=0.05, wave_peak_period_s=0.6), 5).waves
+    assert drift_amplitude_sq_m2(short_sea, 0.2) > 0.5 * short_sea.sum_amplitude_sq_m2
