@@ -32,6 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     add_evaluate_parser(sub)
     from sitl.tune import add_tune_parser
     add_tune_parser(sub)
+    from sitl.bridge.cli import add_bridge_parser
+    add_bridge_parser(sub)
     args = parser.parse_args(argv)
     return args.func(args)
 

@@ -184,6 +184,15 @@ def cmd_run(args) -> int:
     return 0
 
 
+def add_environment_arguments(p) -> None:
+    """The sea and the seed, as ``sitl run`` and ``sitl bridge`` take them (``environment_from_args``)."""
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--wind", metavar="SPEED_M_S,FROM_DEG")
+    p.add_argument("--gust", metavar="STD_M_S[,TIME_CONSTANT_S]")
+    p.add_argument("--waves", metavar="HS_M[,PEAK_PERIOD_S[,FROM_DEG]]")
+    p.add_argument("--current", metavar="SPEED_M_S,TO_DEG")
+
+
 def add_run_parser(sub) -> None:
     p = sub.add_parser("run", help="run the simulated autopilot on MAVLink endpoints")
     p.add_argument("--vehicle", default="mu_asv", help="vehicle name (params/vehicles) or YAML path")
@@ -191,11 +200,7 @@ def add_run_parser(sub) -> None:
                    help="tcpin:HOST:PORT, udpout:HOST:PORT, udpin:HOST:PORT or pty; repeatable "
                         "(default tcpin:127.0.0.1:5760)")
     p.add_argument("--speedup", type=float, default=1.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--wind", metavar="SPEED_M_S,FROM_DEG")
-    p.add_argument("--gust", metavar="STD_M_S[,TIME_CONSTANT_S]")
-    p.add_argument("--waves", metavar="HS_M[,PEAK_PERIOD_S[,FROM_DEG]]")
-    p.add_argument("--current", metavar="SPEED_M_S,TO_DEG")
+    add_environment_arguments(p)
     p.add_argument("--home", default="35.0,139.8,0,0", metavar="LAT,LON,ALT,HEADING")
     p.add_argument("--firmware-version", choices=("bundled", "4.6", "4.7"), default="bundled",
                    help="ArduPilot behaviour: 4.6 has SYSID_MYGCS, 4.7 (master) MAV_GCS_SYSID; both a 50 Hz "
