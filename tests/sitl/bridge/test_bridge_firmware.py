@@ -185,3 +185,34 @@ def test_a_firmware_restart_mid_run_is_survived(tmp_path):
     pos_err = np.hypot(ned[:, 0] - _truth_at(after, "north_m", t), ned[:, 1] - _truth_at(after, "east_m", t))
     assert float(np.percentile(pos_err, 95)) <= 0.5 and ned[-1][0] > 2.0
     _holds_manual_armed(pilot, armed_s)
+
+
+@pytest.mark.parametrize("vehicle", ["mu_asv", "otter", "touristant"])
+def test_each_firmware_parameter_file_gives_a_working_boat(tmp_path, vehicle):
+    """params/firmware/<vehicle>.parm on the real firmware: the values are taken (read back),
+    the boat arms in MANUAL, throttle ahead drives it ahead, steering right turns it to starboard
+    (positive yaw rate), on the plant's truth."""
+    from sitl.bridge.plant import servo_map
+    from companion.config.vehicle import load_vehicle
+    with BridgedFirmware(vehicle, 23, tmp_path, SPEEDUP, env=gcs_env(tmp_path)) as bf:
+        pilot = Pilot(bf.url)
+        wanted = {"FRAME_CLASS": 2, "MAV_GCS_SYSID": 255, "SIM_RATE_HZ": 200,
+                  **{f"SERVO{l.channel}_FUNCTION": l.function for l in servo_map(load_vehicle(vehicle))}}
+        got = {}
+        for name in wanted:
+            pilot.c.mav.param_request_read_send(1, 1, name.encode(), -1)
+            m = pilot.c.recv_match(type="PARAM_VALUE", blocking=True, timeout=5,
+                                   condition=f"PARAM_VALUE.param_id == '{name}'")
+            got[name] = None if m is None else round(m.param_value)
+        assert got == wanted
+        armed_s = pilot.arm()
+        pilot.drive(20.0, lambda t: {3: 1700})
+        ahead = read_truth(bf.truth_csv)
+        pilot.drive(10.0, lambda t: {3: 1700, 1: 1700})
+        pilot.close()
+        bf.stop()
+        truth = read_truth(bf.truth_csv)
+    _holds_manual_armed(pilot, armed_s)
+    assert ahead["surge_m_s"][-1] > 0.3 and ahead["north_m"][-1] > 2.0
+    turn = np.asarray(truth["yaw_rate_deg_s"][len(ahead["time_s"]) + 100:])
+    assert turn.mean() > 2.0, turn.mean()
