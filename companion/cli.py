@@ -299,6 +299,17 @@ def _cmd_demo(args) -> int:
     return run_demo(args)
 
 
+def _cmd_compare(args) -> int:
+    try:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {args.out}: cannot create the folder ({exc.strerror or exc}): choose a folder "
+                         f"you can write to") from None
+    if not 0 <= args.instance <= 99:
+        raise UsageError(f"--instance {args.instance}: allowed 0 .. 99 (the firmware's -I)")
+    return _tools("compare").run_compare(args)
+
+
 def _cmd_plot(args) -> int:
     from companion.runlog import resolve_csv
     csv_path = resolve_csv(args.log)
@@ -391,7 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="show the Python traceback of an error")
     parser = usage.OneLineParser(prog="companion", description="Sliding-mode companion autopilot for small boats",
                                  parents=[common])
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{init,run,steptest,identify,demo,plot,bench}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{init,run,steptest,identify,demo,compare,plot,bench}")
     p = sub.add_parser("init", help="read the autopilot's outputs and write a vehicle file skeleton", parents=[common])
     p.add_argument("--connect", required=True, type=usage.connect_url)
     p.add_argument("--out", required=True, help="the vehicle file to write (an identified-vehicle skeleton)")
@@ -440,6 +451,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/demo", help="where the log, report and PNG go")
     p.add_argument("--speedup", type=usage.speedup, default=10.0, help="times real time, 0.1 .. 100")
     p.set_defaults(func=_cmd_demo)
+    p = sub.add_parser("compare", help="ArduPilot's own control vs the companion on the real firmware flying our "
+                                       "hull (sitl bridge)", parents=[common])
+    p.add_argument("--vehicle", default="mu_asv")
+    p.add_argument("--sea", default="calm", help="calm or demo (5 m/s wind, 0.2 m waves)")
+    p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    p.add_argument("--out", default="out/compare", help="where the logs and compare.json go")
+    p.add_argument("--speedup", type=usage.speedup, default=5.0, help="times real time, 0.1 .. 100")
+    p.add_argument("--instance", type=int, default=0, help="the firmware's -I (TCP 5760 + 10 N, JSON UDP 9002 + 10 N)")
+    p.set_defaults(func=_cmd_compare)
     p = sub.add_parser("plot", help="response and track PNGs from a companion.csv", parents=[common])
     p.add_argument("log", help="a --log folder (its latest run), a run folder, or a companion.csv")
     p.add_argument("--out")
