@@ -220,6 +220,44 @@ def run_companion(vehicle_name: str, sea: str, out: Path, speedup: float, instan
             "controller": controller.name}
 
 
+# ----- plots -------------------------------------------------------------------------------
+def plot_compare(results: dict, out: Path) -> list[Path]:
+    """response.png (surge and heading against mission time, both controllers) and track.png."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from companion.plot import read_log
+    runs = [("ArduPilot GUIDED/LOITER", results["ardupilot"]["log"], "-"),
+            (f"companion {results['companion'].get('controller', '')}", results["companion"]["log"], "--")]
+    title = f"{results['vehicle']}, sea {results['sea']}: the real ArduPilot firmware through sitl bridge"
+    fig, (ax_u, ax_h) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    fig_t, ax_t = plt.subplots(figsize=(7, 7))
+    for label, log, style in runs:
+        c = read_log(Path(log))
+        if not len(c.get("t_s", [])):
+            continue
+        t = c["t_s"] - c["t_s"][0]
+        ax_u.plot(t, c["surge_m_s"], style, label=label)
+        ax_h.plot(t, np.degrees(np.unwrap(c["heading_rad"])), style, label=label)
+        ax_t.plot(c["east_m"], c["north_m"], style, label=label)
+    ax_u.set_ylabel("surge m/s")
+    ax_h.set_ylabel("heading deg")
+    ax_h.set_xlabel("mission time s")
+    ax_u.set_title(title)
+    ax_u.legend()
+    ax_t.set_xlabel("east m")
+    ax_t.set_ylabel("north m")
+    ax_t.set_aspect("equal", adjustable="datalim")
+    ax_t.set_title(title, fontsize=9)
+    ax_t.legend()
+    paths = [out / "response.png", out / "track.png"]
+    fig.savefig(paths[0], dpi=100)
+    fig_t.savefig(paths[1], dpi=100)
+    plt.close(fig)
+    plt.close(fig_t)
+    return paths
+
+
 # ----- the table -----------------------------------------------------------------------------
 def _cells(row: dict) -> str:
     def f(v, unit):
@@ -273,13 +311,14 @@ def run_compare(args) -> int:
                "companion": run_companion(args.vehicle, args.sea, out / "companion", args.speedup, args.instance)}
     results["wall_s"] = round(time.monotonic() - t0, 1)
     (out / "compare.json").write_text(json.dumps(_strict(results), indent=1, allow_nan=False))
+    pngs = plot_compare(results, out)
     if args.json:
         print(json.dumps(_strict(results), allow_nan=False))
     else:
         print_table(args.vehicle, args.sea, results)
         print(f"bridge speed-up {results['ardupilot']['bridge'].get('speedup')} / "
               f"{results['companion']['bridge'].get('speedup')}x (asked {args.speedup:g}x), "
-              f"{results['wall_s']:.0f} s wall; wrote {out / 'compare.json'}")
+              f"{results['wall_s']:.0f} s wall; wrote {out / 'compare.json'}, {', '.join(str(p) for p in pngs)}")
     return 0
 
 
