@@ -31,6 +31,7 @@ class Verdict:
     action: FrameAction
     lost_frames: int = 0      # frames missing before this one (0 unless counts jumped)
     reason: str = ""
+    first: bool = False       # the first frame this bridge has seen
 
 
 class Lockstep:
@@ -44,7 +45,7 @@ class Lockstep:
         new_peer, self.peer = (self.peer is not None and peer != self.peer), peer
         if last is None:
             self.frames += 1
-            return Verdict(FrameAction.STEP, reason="first frame")
+            return Verdict(FrameAction.STEP, reason="first frame", first=True)
         if frame_count < last or (new_peer and frame_count == 0):
             self.resets += 1
             self.frames += 1

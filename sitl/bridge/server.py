@@ -97,7 +97,7 @@ class BridgeServer:
             self.frame_rate_hz = frame.frame_rate_hz
         if self._started is None:
             self._started = time.monotonic()   # the speed-up counts from the firmware's first frame
-        if verdict.reason == "first frame":
+        if verdict.first:
             log.info("first servo frame %d from %s:%s (magic %d, %d channels)", frame.frame_count, peer[0], peer[1],
                      frame.magic, len(frame.pwm_us))
         dt_s = 1.0 / frame.frame_rate_hz

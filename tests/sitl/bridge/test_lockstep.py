@@ -5,12 +5,13 @@ A, B = ("127.0.0.1", 40000), ("127.0.0.1", 40001)
 
 def test_in_order_frames_step_and_repeats_do_not():
     ls = Lockstep()
-    assert ls.classify(0, A).action is FrameAction.STEP
-    assert ls.classify(1, A).action is FrameAction.STEP
-    v = ls.classify(1, A)
-    assert v.action is FrameAction.REPEAT and v.reason == "frame 1 again"
-    assert ls.classify(2, A).action is FrameAction.STEP
-    assert (ls.frames, ls.repeats, ls.lost, ls.resets) == (3, 1, 0, 0)
+    first = ls.classify(0, A)
+    assert first.action is FrameAction.STEP and first.first
+    assert ls.classify(1, A).action is FrameAction.STEP and not ls.classify(2, A).first
+    v = ls.classify(2, A)
+    assert v.action is FrameAction.REPEAT and v.reason == "frame 2 again"
+    assert ls.classify(3, A).action is FrameAction.STEP
+    assert (ls.frames, ls.repeats, ls.lost, ls.resets) == (4, 1, 0, 0)
 
 
 def test_a_gap_steps_once_and_counts_the_lost_frames():
