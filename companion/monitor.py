@@ -7,7 +7,9 @@ sign error in a vehicle file) or beaten by the sea fails without any data going 
 spinning      the yaw rate, low-passed over 1 s (so waves, which swing it both ways, do not
               count), above the limit for more than ``spin_time_s``: a fault.
 overspeed     the surge speed, low-passed over 2 s, above the set-point by the margin (and by
-              half the set-point) for more than ``overspeed_time_s``: a fault.
+              half the set-point) for more than ``overspeed_time_s`` without slowing down: a
+              fault.  A boat coasting down to a lower set-point (a lagged drive takes many
+              seconds) keeps losing speed and is not a runaway; a runaway does not slow.
 cannot hold   the position error (station keeping) or the heading error above its threshold,
               still growing after ``cannot_hold_s`` while the allocator reports the actuators
               limited: a warning, then what the controller file says (``on_cannot_hold``):
@@ -25,6 +27,7 @@ from enum import Enum
 from companion.frames import wrap_pi
 
 YAW_FILTER_S, SURGE_FILTER_S = 1.0, 2.0
+SLOWING_M_S = 0.05   # an overspeed whose low-passed speed has fallen this much starts its time again
 
 
 class OnCannotHold(str, Enum):
@@ -59,6 +62,7 @@ class MonitorState:
     surge_lp: float | None = None
     spin_since_s: float | None = None
     overspeed_since_s: float | None = None
+    overspeed_from: float = 0.0        # the low-passed speed when the overspeed time (re)started
     grow_since_s: float | None = None
     grow_from: float = 0.0             # the error when it started growing under saturation
     cannot_hold: bool = False          # announced (re-armed once the error is back under threshold)
@@ -91,7 +95,12 @@ def watch(s: MonitorState, p: MonitorParams, now_s: float, yaw_rate_rad_s: float
                       f"(limit {math.degrees(p.spin_yaw_rate_rad_s):.0f})")
     over = (surge_setpoint_m_s is not None
             and u_lp > surge_setpoint_m_s + max(p.overspeed_margin_m_s, 0.5 * abs(surge_setpoint_m_s)))
-    over_since = (s.overspeed_since_s if s.overspeed_since_s is not None else now_s) if over else None
+    over_since, over_from = None, 0.0
+    if over:
+        if s.overspeed_since_s is None or u_lp < s.overspeed_from - SLOWING_M_S:
+            over_since, over_from = now_s, u_lp      # (re)start: slowing down, it is coasting
+        else:
+            over_since, over_from = s.overspeed_since_s, s.overspeed_from
     if over_since is not None and now_s - over_since > p.overspeed_time_s:
         faults.append(f"overspeed: {u_lp:.1f} m/s for {now_s - over_since:.1f} s against a set-point of "
                       f"{surge_setpoint_m_s:.1f} m/s")
@@ -117,7 +126,7 @@ def watch(s: MonitorState, p: MonitorParams, now_s: float, yaw_rate_rad_s: float
                 and bearing_to_hold_rad is not None:
             override = wrap_pi(bearing_to_hold_rad)
     new = replace(s, last_s=now_s, yaw_rate_lp=r_lp, surge_lp=u_lp, spin_since_s=spin_since,
-                  overspeed_since_s=over_since, grow_since_s=grow_since, grow_from=grow_from, cannot_hold=announced)
+                  overspeed_since_s=over_since, overspeed_from=over_from, grow_since_s=grow_since, grow_from=grow_from, cannot_hold=announced)
     return new, Verdict(tuple(faults), warning, override)
 
 

@@ -15,7 +15,8 @@ def _run(seconds, p=MonitorParams(), yaw_rate=0.0, surge=0.0, surge_sp=None, err
         t = k * DT
         e = error(t) if callable(error) else error
         r = yaw_rate(t) if callable(yaw_rate) else yaw_rate
-        s, v = watch(s, p, t, r, surge, surge_sp, e, limited, bearing)
+        u = surge(t) if callable(surge) else surge
+        s, v = watch(s, p, t, r, u, surge_sp, e, limited, bearing)
         if v.faults and first_fault is None:
             first_fault = (t, v.faults)
         if v.warning and first_warning is None:
@@ -40,6 +41,14 @@ def test_overspeed_against_the_set_point():
     t, faults = fault
     assert 2.0 < t < 3.5 and "overspeed: " in faults[0] and "set-point of 2.0 m/s" in faults[0]
     assert _run(10.0, surge=2.9, surge_sp=2.0)[2] is None        # within half the set-point
+
+
+def test_coasting_down_to_a_stop_is_not_an_overspeed():
+    """A step from 2 m/s to 0 on a lagged drive: the speed decays over ~10 s (above the 0.5 m/s
+    margin for 7 s) but never stops falling; a boat held at 1.5 m/s against 0 is a fault."""
+    assert _run(20.0, surge=lambda t: 2.0 * math.exp(-t / 5.0), surge_sp=0.0)[2] is None
+    t, faults = _run(20.0, surge=lambda t: max(1.5, 2.0 * math.exp(-t / 5.0)), surge_sp=0.0)[2]
+    assert 6.0 < t < 9.0 and "set-point of 0.0 m/s" in faults[0]   # 2 s after its low-passed speed stops falling (7.9 s)
 
 
 def test_cannot_hold_station_warns_then_acts_as_the_file_says():
