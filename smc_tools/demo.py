@@ -52,6 +52,8 @@ DEMOS = {
     },
 }
 
+FIRST_TURN_DEG = 5.0   # the first step is judged as a heading step only when it turns at least this much
+
 # Targets of issue 10 (the demo's sea: at least 5 m/s wind and 0.2 m waves).  Speed and heading
 # are judged on their mean over WAVE_MEAN_S (longer than the waves' peak period, 2.2 s at
 # Hs 0.2 m): no controller on this boat can, or should, cancel first-order wave motion.
@@ -124,7 +126,9 @@ def report(log_csv: Path, steps: list[dict], actuator_names: list[str] = ()) -> 
         if isinstance(s.get("heading_deg"), (int, float)):
             h = moving_mean(ts, np.degrees(np.unwrap(c["heading_rad"][sel])), WAVE_MEAN_S)
             start = prev_heading if prev_heading is not None else h[0]
-            if abs(s["heading_deg"] - start) > 1.0:
+            # a step is a set-point change; on the first step only a real turn from where the boat
+            # lies (a start a degree or two off the set-point made a row of overshoot 300 %)
+            if abs(s["heading_deg"] - start) > (1.0 if prev_heading is not None else FIRST_TURN_DEG):
                 m = step_metrics(ts, h, start, s["heading_deg"], band_abs=2.0)
                 rows.append(_judge({"step": s["name"], "quantity": "heading deg", "target": s["heading_deg"],
                                     "steady_error_deg": _finite(m.steady_error_pct * abs(s["heading_deg"] - start)
