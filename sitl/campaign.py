@@ -11,7 +11,7 @@ plant).  Tasks, from the demo's rows:
            slow-drive PWM std <= 60 us
   roll     (the AUV) 10 deg/s roll rate at 1.5 m/s, 60 s: steady <= 10 %, surge steady <= 3 %
 
-Speed and heading are judged on moving means over 3 s or 1.5 wave peak periods, whichever is
+Speed and heading are judged on moving means over 3 s or 1.5 wave encounter periods (at most 10 s), whichever is
 longer (first-order wave motion is not controllable); the steady values are means over the
 last 25 %.  Random draws per case (seeded by the case
 number, so a case is the same whatever runs beside it): wind 0-12 m/s from any bearing with
@@ -33,6 +33,7 @@ import numpy as np
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import Vehicle, load_vehicle
+from companion.frames import GRAVITY_M_S2
 from companion.metrics import hold_metrics, step_metrics
 from companion.thruster_data import T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V
 from sitl.closed_loop import LinkImpairment, SensorNoise, run_closed_loop
@@ -134,10 +135,24 @@ def _mission(case: Case, spec: VehicleSpec):
     return [{"name": "station", "duration_s": STATION_S, "hold": "here", "heading_deg": case.wind_from_deg}], x0
 
 
-def mean_window_s(sea: EnvironmentConfig) -> float:
-    """The judging window: 3 s (the demo's, 1.4 peak periods at Hs 0.2 m) or 1.5 peak periods of
-    the case's own waves, whichever is longer (at Hs 0.5 m: 5.3 s)."""
-    return max(WAVE_MEAN_S, 1.5 * sea.peak_period_s) if sea.wave_hs_m > 0.0 else WAVE_MEAN_S
+MEAN_WINDOW_MAX_S = 10.0
+
+
+def mean_window_s(sea: EnvironmentConfig, heading_deg: float = 0.0, speed_m_s: float = 0.0) -> float:
+    """The judging window: 3 s (the demo's, 1.4 peak periods at Hs 0.2 m) or 1.5 periods of the
+    case's waves as the boat meets them, whichever is longer, at most 10 s.  A boat under way
+    meets the waves at the encounter frequency omega_e = omega_p - omega_p^2 U cos(chi) / g
+    (chi between its heading and the waves' travel): running before them it meets them seldom
+    (at 2 m/s before Tp 3.2 s waves, every 5 s), and the surge and yaw they cause swing at that
+    period, so a window of the waves' own period would judge the wave motion, not the control."""
+    if sea.wave_hs_m <= 0.0:
+        return WAVE_MEAN_S
+    omega_p = 2.0 * math.pi / sea.peak_period_s
+    wave_from = sea.wave_from_deg if sea.wave_from_deg is not None else sea.wind_from_deg
+    chi = math.radians(heading_deg - (wave_from + 180.0))
+    omega_e = abs(omega_p - omega_p ** 2 * speed_m_s * math.cos(chi) / GRAVITY_M_S2)
+    period_s = 2.0 * math.pi / omega_e if omega_e > 0.0 else math.inf
+    return min(MEAN_WINDOW_MAX_S, max(WAVE_MEAN_S, 1.5 * period_s))
 
 
 def moving_mean(y: np.ndarray, n: int) -> np.ndarray:
@@ -167,7 +182,9 @@ def run_case(case: Case) -> dict:
         return {**rec, "passed": False, "diverged": str(exc)}
     if not np.all(np.isfinite(tr.state)):
         return {**rec, "passed": False, "diverged": "the state is not finite"}
-    n = max(1, int(round(mean_window_s(sea) * cfg.rate_hz)))
+    final = steps[-1]
+    n = max(1, int(round(mean_window_s(sea, float(final.get("heading_deg") or 0.0), spec.cruise_m_s)
+                         * cfg.rate_hz)))
     metrics, checks = _judge(case, spec, tr, n, model)
     return {**rec, "metrics": metrics, "checks": checks, "passed": all(checks.values())}
 
