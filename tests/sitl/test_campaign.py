@@ -1,5 +1,6 @@
 """The robustness campaign: seeded cases, a plant that differs from the companion's file, the
 same records whatever the number of workers, strict JSON and the pass-rate plot."""
+import math
 import json
 
 import pytest
@@ -56,3 +57,18 @@ def test_same_records_on_one_or_two_workers_and_strict_json(tmp_path, capsys):
 def test_campaign_refuses_an_unknown_vehicle(capsys):
     assert main(["evaluate", "--campaign", "3", "--vehicles", "boaty"]) == 2
     assert "vehicles among" in capsys.readouterr().err
+
+
+def test_the_judging_window_follows_the_waves_as_the_boat_meets_them():
+    """Tp 3.2 s waves from the north: at rest 1.5 Tp = 4.8 s; running before them at 2 m/s it
+    meets them every 2 pi / (omega_p - omega_p^2 U / g) = 5.2 s (window 7.8 s); heading into them
+    every 2.3 s (window 3.5 s); a boat surfing at their speed is capped at 10 s; calm: 3 s."""
+    from sitl.campaign import mean_window_s
+    from sitl.environment import EnvironmentConfig
+    sea = EnvironmentConfig(wave_hs_m=0.4, wave_peak_period_s=3.2, wind_from_deg=0.0)
+    w = 2 * math.pi / 3.2
+    assert mean_window_s(sea) == pytest.approx(4.8)
+    assert mean_window_s(sea, 180.0, 2.0) == pytest.approx(1.5 * 2 * math.pi / (w - w * w * 2.0 / 9.80665), rel=1e-6)
+    assert mean_window_s(sea, 0.0, 2.0) == pytest.approx(1.5 * 2 * math.pi / (w + w * w * 2.0 / 9.80665), rel=1e-6)
+    assert mean_window_s(sea, 180.0, 9.80665 / w) == 10.0
+    assert mean_window_s(EnvironmentConfig()) == 3.0
