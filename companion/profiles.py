@@ -52,6 +52,7 @@ class ControlInternal:
     filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
     applied: dict[str, float] = field(default_factory=dict)   # from the allocator, previous tick
     observers: dict[str, tuple[float, float, float | None]] = field(default_factory=dict)  # loop -> (d, d rate, last x)
+    inputs: dict[str, tuple[float, ...]] = field(default_factory=dict)  # loop -> applied inputs in flight (oldest first)
 
 
 DOB = "dob"
@@ -71,6 +72,20 @@ def _disturbance(name: str, g, x: float, model_rate: float, internal: ControlInt
     d = observe(d, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
     store[name] = (d, 0.0, x)
     return d
+
+
+def _in_flight(name: str, g, applied_now: float, internal: ControlInternal, dt: float,
+               store: dict[str, tuple[float, ...]]) -> tuple[tuple[float, ...], float]:
+    """The loop's inputs over its prediction horizon: (those the measurement does not show yet,
+    oldest first; the one it does show, for the observer).  The measurement is older than the
+    tick by the telemetry delay and the command acts later by the command delay, so the inputs
+    of the last ``prediction_s`` (the round trip) act between the two."""
+    n = int(round(g.prediction_s / dt)) if g.law == DOB and g.prediction_s > 0.0 and dt > 0.0 else 0
+    if n == 0:
+        return (), applied_now
+    hist = (internal.inputs.get(name, ()) + (applied_now,))[-(n + 1):]
+    store[name] = hist
+    return hist[1:], hist[0]
 
 
 def _filtered(name: str, value: float, time_constant_s: float, internal: ControlInternal, dt: float,
@@ -160,6 +175,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     x_cmd = y_cmd = n_cmd = k_cmd = 0.0
     dofs: list[str] = []
     obs: dict[str, tuple[float, float, float | None]] = {}
+    flight: dict[str, tuple[float, ...]] = {}
     applied = internal.applied
     a_x, a_y, a_n = applied.get("X", 0.0), applied.get("Y", 0.0), applied.get("N", 0.0)
     if profile == "station-keeping" and sp.hold_north_m is not None:
@@ -218,18 +234,22 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         diag["heading_sp"] = sp.heading_rad
         dofs.append("N")
     if profile == "surge-roll" and sp.roll_rate_rad_s is not None:
-        g, p = cfg.roll_rate, nav.roll_rate_rad_s
-        f = m.roll_terms(nav.roll_rad, p) / m.m44
-        d_p = _disturbance("roll_rate", g, p, f + applied.get("K", 0.0) / m.m44,
-                           internal, dt, obs)
+        g, p, phi = cfg.roll_rate, nav.roll_rate_rad_s, nav.roll_rad
+        pending, seen = _in_flight("roll_rate", g, applied.get("K", 0.0), internal, dt, flight)
+        f = m.roll_terms(phi, p) / m.m44
+        d_p = _disturbance("roll_rate", g, p, f + seen / m.m44, internal, dt, obs)
+        for k_n_m in pending:   # Smith predictor: the roll and its rate when this command acts
+            p_dot = m.roll_terms(phi, p) / m.m44 + k_n_m / m.m44 + d_p
+            phi, p = phi + p * dt, p + p_dot * dt
         if g.law == DOB:
-            f = m.roll_terms(nav.roll_rad, sp.roll_rate_rad_s) / m.m44
+            f = m.roll_terms(phi, sp.roll_rate_rad_s) / m.m44
         k_cmd, ints["roll_rate"], d = rate_smc(p, sp.roll_rate_rad_s, f, 1.0 / m.m44, g, ints["roll_rate"], dt,
                                                limit=_limit(internal, "K"), disturbance=d_p)
         _diag(diag, "roll_rate", d, sp.roll_rate_rad_s)
         dofs.append("K")
     cmd = Command("force", (x_cmd, y_cmd, n_cmd, k_cmd), tuple(dofs))
-    return cmd, replace(internal, integrals=ints, surge_ref=surge_ref, filtered=filt, observers=obs), diag
+    return cmd, replace(internal, integrals=ints, surge_ref=surge_ref, filtered=filt, observers=obs,
+                        inputs=flight), diag
 
 
 def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):

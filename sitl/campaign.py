@@ -55,7 +55,7 @@ VEHICLES = {
     "mu_asv": VehicleSpec("mu_asv_station", 1.0, ("station", "speed", "heading")),
     "touristant": VehicleSpec("touristant_surge_heading", 2.0, ("speed", "heading")),
     "otter": VehicleSpec("otter_surge_heading", 1.0, ("speed", "heading")),
-    "auv_2dof": VehicleSpec("auv_surge_roll", 1.5, ("speed", "roll"), sea=False),
+    "auv_2dof": VehicleSpec("auv_surge_roll_robust", 1.5, ("speed", "roll"), sea=False),
 }
 
 

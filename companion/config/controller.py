@@ -58,6 +58,10 @@ class SmcGains(LoopMeasurement):
     reference_time_constant_s: float = number(0.0, 600.0, default=0.0,
                                               doc="first-order reference model for set-point steps (0 = raw step); "
                                                   "match it to slow actuators")
+    prediction_s: float = number(0.0, 2.0, default=0.0,
+                                 doc="dob: the loop's delay (telemetry + command, the link's round trip): the "
+                                     "loop acts on its state predicted this far ahead by the model and the inputs "
+                                     "already sent (a Smith predictor); 0 = none")
 
 
 @dataclass(frozen=True, kw_only=True)
