@@ -23,6 +23,12 @@ def check_pairing(model_vehicle: Vehicle | IdentifiedVehicle, controller: Contro
         raise ConfigError(f"controller {controller.name}", "station.law",
                           f"seed002 runs on an identified first-order vehicle file (model: first_order); "
                           f"{model_vehicle.name} is a physical model: use position_smc")
+    if isinstance(model_vehicle, IdentifiedVehicle):
+        for loop in ("surge", "yaw_rate", "roll_rate"):
+            if getattr(controller, loop).prediction_s > 0.0:
+                raise ConfigError(f"controller {controller.name}", f"{loop}.prediction_s",
+                                  f"the predictor runs on a physical vehicle file's model; {model_vehicle.name} is "
+                                  f"an identified first-order one: set it to 0")
 
 
 # what each profile needs of the vehicle and what a mission step must give it

@@ -52,7 +52,7 @@ class ControlInternal:
     filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
     applied: dict[str, float] = field(default_factory=dict)   # from the allocator, previous tick
     observers: dict[str, tuple[float, float, float | None]] = field(default_factory=dict)  # loop -> (d, d rate, last x)
-    inputs: dict[str, tuple[float, ...]] = field(default_factory=dict)  # loop -> applied inputs in flight (oldest first)
+    inputs: dict[str, tuple] = field(default_factory=dict)  # loop -> applied inputs in flight (oldest first)
 
 
 DOB = "dob"
@@ -74,8 +74,7 @@ def _disturbance(name: str, g, x: float, model_rate: float, internal: ControlInt
     return d
 
 
-def _in_flight(name: str, g, applied_now: float, internal: ControlInternal, dt: float,
-               store: dict[str, tuple[float, ...]]) -> tuple[tuple[float, ...], float]:
+def _in_flight(name: str, g, applied_now, internal: ControlInternal, dt: float, store: dict[str, tuple]) -> tuple:
     """The loop's inputs over its prediction horizon: (those the measurement does not show yet,
     oldest first; the one it does show, for the observer).  The measurement is older than the
     tick by the telemetry delay and the command acts later by the command delay, so the inputs
@@ -175,7 +174,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     x_cmd = y_cmd = n_cmd = k_cmd = 0.0
     dofs: list[str] = []
     obs: dict[str, tuple[float, float, float | None]] = {}
-    flight: dict[str, tuple[float, ...]] = {}
+    flight: dict[str, tuple] = {}
     applied = internal.applied
     a_x, a_y, a_n = applied.get("X", 0.0), applied.get("Y", 0.0), applied.get("N", 0.0)
     if profile == "station-keeping" and sp.hold_north_m is not None:
@@ -209,8 +208,11 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         uf = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
         ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
         surge_ref = ref
+        pending, seen_x = _in_flight("surge", g, a_x, internal, dt, flight)
         f = m.surge_terms(uf, v, r) / m.m11
-        d_u = _disturbance("surge", g, uf, f + a_x / m.m11, internal, dt, obs)
+        d_u = _disturbance("surge", g, uf, f + seen_x / m.m11, internal, dt, obs)
+        for x_n in pending:   # Smith predictor: the speed when this command acts
+            uf = uf + dt * ((m.surge_terms(uf, v, r) + x_n) / m.m11 + d_u)
         if g.law == DOB:  # the model on the reference: feed-forward, no feedback of the measurement through it
             f = m.surge_terms(ref, v, r) / m.m11
         x_cmd, ints["surge"], d = rate_smc(uf, ref, f, 1.0 / m.m11, g, ints["surge"], dt, x_d_dot=ref_dot,
@@ -222,9 +224,13 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         r_d = _yaw_rate_setpoint(cfg, nav, sp, ints, dt)
         g = cfg.yaw_rate
         r = _filtered("yaw_rate", r, g.measurement_filter_s, internal, dt, filt)
+        pending, (seen_y, seen_n) = _in_flight("yaw_rate", g, (a_y, a_n), internal, dt, flight)
         f = m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r)
-        d_r = _disturbance("yaw_rate", g, r, f + m.t5 * a_n + m.t4 * a_y,
+        d_r = _disturbance("yaw_rate", g, r, f + m.t5 * seen_n + m.t4 * seen_y,
                            internal, dt, obs)
+        for y_n, n_n_m in pending:   # Smith predictor: the yaw rate when this command acts
+            r = r + dt * (m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r) + m.t5 * n_n_m + m.t4 * y_n
+                          + d_r)
         if g.law == DOB:
             f = m.t4 * m.sway_terms(u, v, r_d) + m.t5 * m.yaw_terms(u, v, r_d)
         n_cmd, ints["yaw_rate"], d = rate_smc(r, r_d, f, m.t5, g, ints["yaw_rate"], dt,

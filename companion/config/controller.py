@@ -61,7 +61,7 @@ class SmcGains(LoopMeasurement):
     prediction_s: float = number(0.0, 2.0, default=0.0,
                                  doc="dob: the loop's delay (telemetry + command, the link's round trip): the "
                                      "loop acts on its state predicted this far ahead by the model and the inputs "
-                                     "already sent (a Smith predictor); 0 = none")
+                                     "already sent (a Smith predictor; physical vehicle files); 0 = none")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -31,3 +31,30 @@ def test_the_predictor_rolls_through_behind_the_delay_where_the_same_law_without
     blind = replace(cfg, roll_rate=replace(cfg.roll_rate, prediction_s=0.0))
     mean_blind, peak_blind = _mean_roll_rate_deg_s(blind, 3)
     assert peak_blind > 40.0, (mean_blind, peak_blind)   # it falls over and over: -2.5 mean, 148 deg/s peaks
+
+
+def test_the_inputs_in_flight_are_the_last_round_trip_of_applied_inputs():
+    from types import SimpleNamespace
+
+    from companion.profiles import ControlInternal, _in_flight
+    g = SimpleNamespace(law="dob", prediction_s=0.06)     # 3 ticks at 50 Hz
+    internal, seen_log = ControlInternal(), []
+    for applied in (1.0, 2.0, 3.0, 4.0, 5.0):
+        store = {}
+        pending, seen = _in_flight("yaw_rate", g, applied, internal, 0.02, store)
+        internal = replace(internal, inputs=store)
+        seen_log.append(seen)
+    assert pending == (3.0, 4.0, 5.0)          # not in the measurement yet, oldest first
+    assert seen_log == [1.0, 1.0, 1.0, 1.0, 2.0]   # what acted on the state the observer sees
+    assert _in_flight("yaw_rate", SimpleNamespace(law="seed", prediction_s=0.06), 7.0, internal, 0.02, {}) == ((), 7.0)
+
+
+def test_a_predictor_on_an_identified_vehicle_file_is_refused_in_one_line():
+    from companion.config.identified import load_identified
+    from companion.config.schema import ConfigError
+    from companion.config.vehicle import vehicle_path
+    from companion.pipeline import check_pairing
+    cfg = load_controller("identified_surge_heading")
+    cfg = replace(cfg, surge=replace(cfg.surge, prediction_s=0.1))
+    with pytest.raises(ConfigError, match="surge.prediction_s"):
+        check_pairing(load_identified(vehicle_path("mu_asv_identified")), cfg)

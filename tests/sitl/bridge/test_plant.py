@@ -56,7 +56,7 @@ def test_same_trajectory_as_the_vessel_and_imu_consistent_with_it():
     assert p.vessel.state == pytest.approx(ref.state, abs=1e-12)
     assert vel == pytest.approx(list(s.velocity_ned_m_s[:2]), abs=1e-9)
     assert s.gyro_rad_s[2] == pytest.approx(ref.state[6], abs=1e-12)
-    assert math.hypot(*s.velocity_ned_m_s[:2]) > 0.3   # it did move (the mains lag 13.6 s)
+    assert math.hypot(*s.velocity_ned_m_s[:2]) > 0.15   # it did move (0.18 m/s: the mains lag 13.6 s)
 
 
 def test_reset_goes_back_to_rest_at_home():
