@@ -149,6 +149,7 @@ class Pipeline:
                                             controller.station.lateral_weight, controller.station.thruster_dead_zone,
                                             controller.station.rudder_min_speed_m_s,
                                             controller.station.fast_response_time_s)
+        self.guide = None   # set-points from the ground station (runtime.operator's PlanGuide) when active
         self.reset()
 
     def manual(self, cmd, nav: NavEstimate, dt: float) -> tuple[float, ...]:
@@ -184,8 +185,11 @@ class Pipeline:
 
     def tick(self, nav: NavEstimate, now_s: float, dt: float):
         """One tick: returns (set-point, PWM per actuator, diagnostics for the log)."""
-        sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, self.cfg.guidance.lookahead_m,
-                                             self.cfg.guidance.acceptance_radius_m)
+        if self.guide is not None and self.guide.active:   # the autopilot's mission, go-to, hold
+            sp = self.guide.setpoint(nav, now_s, self.cfg.guidance.lookahead_m, self.cfg.guidance.acceptance_radius_m)
+        else:
+            sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s,
+                                                 self.cfg.guidance.lookahead_m, self.cfg.guidance.acceptance_radius_m)
         if self.heading_override is not None:
             step, heading = self.heading_override
             if step == sp.step_index and sp.hold_north_m is not None:

@@ -68,7 +68,7 @@ class Companion:
                  arm: bool = False, safety_params: safety.SafetyParams | None = None, status_line: bool = False,
                  joystick=None, gcs=None, pilot_channel: int | None = None, pipeline=None,
                  overrun_periods: float | None = None, abort_on_fault: bool = False,
-                 set_override_timeout: bool = False):
+                 set_override_timeout: bool = False, mission_source: str = "yaml"):
         self.link, self.clock, self.vehicle, self.cfg, self.mission = link, clock, vehicle, controller, mission
         self.output_name = output
         self.rate_hz = rate_hz or controller.rate_hz
@@ -118,6 +118,9 @@ class Companion:
         self._binding_problems: tuple[str, ...] = ()
         self.stream_results: dict[str, tuple[float, int]] = {}  # name -> (Hz asked last, MAV_RESULT)
         self.attitude_served_hz: float | None = None
+        # the ground station's side: telemetry, the autopilot's mission, go-to / speed / pause commands
+        from companion.runtime.operator import Operator
+        self.operator = Operator(self, mission_source)
 
     # what the autopilot told us (decoded by ``telemetry``)
     @property
@@ -147,9 +150,12 @@ class Companion:
             if m.get_type() in TIME_SOURCES and m.get_srcComponent() == 1:
                 clock.observe(m.time_boot_ms)
             tel.observe(m, clock.now(), tgt)
+        self.operator.on_autopilot(msgs)
         if self.gcs is not None:
-            self.gcs.forward_to_gcs(msgs)
+            self.gcs.forward_to_gcs([m for m in msgs if not self.operator.is_for_us(m)])
             for g in self.gcs.poll():
+                if self.operator.on_gcs(g):
+                    continue  # a command for the companion (or one it flies instead of the autopilot)
                 if g.get_type() == "MANUAL_CONTROL":
                     if self.mavlink_sticks is not None:
                         self.mavlink_sticks.observe(g)
@@ -289,7 +295,7 @@ class Companion:
 
     def _announce(self, text: str) -> None:
         log.warning("safety: %s", text)
-        self.link.statustext(f"companion: {text}"[:50])
+        self.operator.statustext(f"companion: {text}")   # whole, to the autopilot and the ground station
 
     def _send(self, msgs) -> None:
         for m in msgs:
@@ -362,8 +368,10 @@ class Companion:
             self.runaway = "; ".join(verdict.faults)
 
     def _record(self, now, action, alive=True, sp=None, pwm=None, diag=None) -> TickRecord:
-        return TickRecord(now, alive, self.control_mode, self.safety_state.state, action, self.armed,
-                          self.custom_mode, self.nav, self.link.heartbeat_age_s(), sp, pwm, diag or {})
+        rec = TickRecord(now, alive, self.control_mode, self.safety_state.state, action, self.armed,
+                         self.custom_mode, self.nav, self.link.heartbeat_age_s(), sp, pwm, diag or {})
+        self.operator.after_tick(rec)
+        return rec
 
     def tick(self) -> TickRecord:
         """One control period; the record's ``alive`` is False when the mission is over."""

@@ -10,6 +10,7 @@ from pathlib import Path
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from companion import statustext
 from companion.runtime.clock import wall_clock
 
 log = logging.getLogger("companion")
@@ -273,8 +274,11 @@ class AutopilotLink:
                                                 mavutil.mavlink.MAV_STATE_ACTIVE))
 
     def statustext(self, text: str, severity: int = mavutil.mavlink.MAV_SEVERITY_WARNING) -> None:
+        """Whole: a text over 50 characters goes as MAVLink 2 chunks (``companion.statustext``)."""
         if self.conn is not None:
-            self.send(self.mav.statustext_encode(severity, text.encode()[:50]))
+            self._text_id = statustext.next_id(getattr(self, "_text_id", 0))
+            for c in statustext.chunks(text, self._text_id):
+                self.send(self.mav.statustext_encode(severity, c.text, c.id, c.chunk_seq))
 
 
 class GcsLink:

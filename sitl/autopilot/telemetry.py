@@ -149,7 +149,11 @@ def ekf_status_report(ap, mav):
 
 
 def mission_current(ap, mav):
-    return mav.mission_current_encode(ap.mission.current_seq)
+    # as ArduPilot (GCS_Common send_mission_current): total without home, the state machine's state;
+    # this SITL stores missions but never runs one, so "not started" (mission_mode 0)
+    total = ap.mission.count - 1
+    state = mavlink.MISSION_STATE_NO_MISSION if total <= 0 else mavlink.MISSION_STATE_NOT_STARTED
+    return mav.mission_current_encode(ap.mission.current_seq, total, state, 0)
 
 
 ENCODERS = {

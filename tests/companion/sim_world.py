@@ -71,8 +71,8 @@ class MemoryAutopilotLink(AutopilotLink):
 
 class SimWorld:
     def __init__(self, vehicle: str = "otter", controller: str = "otter_surge_heading", steps=None,
-                 params: dict | None = None, **companion_kw):
-        self.ap = Autopilot(load_vehicle(vehicle))
+                 params: dict | None = None, environment=None, seed: int = 0, **companion_kw):
+        self.ap = Autopilot(load_vehicle(vehicle), environment, seed=seed)
         for name, value in (params or {}).items():
             assert self.ap.params.set(name, value), name
         self.ap_link = MemoryLink(self)
@@ -140,3 +140,39 @@ class SimWorld:
 
     def first_output(self, pred, after_s: float):
         return next(t for t, o in self.outputs if t > after_s and pred(o))
+
+
+class MemoryGcs:
+    """A ground station on the companion's ``--gcs`` endpoint, in memory: what the companion sends
+    it is parsed (``received``), what it sends goes to the companion on the next poll."""
+
+    def __init__(self, sysid: int = 255, compid: int = 190):
+        gcs = self
+
+        class _Wire:
+            def write(self, data: bytes) -> None:
+                for m in gcs._parser.parse_buffer(bytes(data)) or []:
+                    gcs.received.append(m)
+        self.conn = _Wire()
+        self._parser = mavlink2.MAVLink(None)
+        self._parser.robust_parsing = True
+        self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.received: list = []
+        self._outbox: list = []
+
+    def send(self, msg) -> None:
+        """Queue a message from the ground station (encoded and decoded as real bytes)."""
+        frame = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) % 256
+        self._outbox += mavlink2.MAVLink(None).parse_buffer(bytes(frame)) or []
+
+    def poll(self) -> list:
+        out, self._outbox = self._outbox, []
+        return out
+
+    def forward_to_gcs(self, msgs) -> None:
+        for m in msgs:
+            self.conn.write(bytes(m.get_msgbuf()))
+
+    def of_type(self, name: str, compid: int | None = None) -> list:
+        return [m for m in self.received if m.get_type() == name and (compid is None or m.get_srcComponent() == compid)]

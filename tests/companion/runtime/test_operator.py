@@ -1,0 +1,122 @@
+"""The companion driven from a ground station, on simulated time (``sim_world``): the autopilot's
+mission downloaded and flown in wind and waves, an upload mid-mission picked up, go-to and hold
+from the map, speed changes, and what the operator sees (whole STATUSTEXT, the companion's
+heartbeat, NAMED_VALUE_FLOAT, MISSION_CURRENT / MISSION_ITEM_REACHED)."""
+import math
+
+import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from companion.statustext import Reassembly
+from sitl.autopilot.mission import MissionItem
+from sitl.environment import EnvironmentConfig
+from tests.companion.sim_world import MemoryGcs, SimWorld
+
+LAT0, LON0 = 35.0, 139.8           # the SITL's home
+M_LAT = 1 / 111320.0
+M_LON = 1 / (111320.0 * math.cos(math.radians(LAT0)))
+TICK_S = 0.02
+WAIT = [{"name": "wait", "duration_s": 1e5, "hold": "here", "heading_deg": "here"}]
+
+
+def _item(seq, cmd, n=0.0, e=0.0, p1=0.0, p2=0.0, frame=6, at_origin=False):
+    lat, lon = (LAT0 + n * M_LAT, LON0 + e * M_LON) if (n or e or at_origin) else (0.0, 0.0)
+    return MissionItem(seq, frame, cmd, 0, 1, p1, p2, 0.0, 0.0, int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0)
+
+
+def _world(**kw):
+    env = EnvironmentConfig(wind_speed_m_s=5.0, wind_from_deg=30.0, wave_hs_m=0.2)
+    return SimWorld(vehicle="mu_asv", controller="mu_asv_station", environment=env, seed=3, steps=WAIT,
+                    params={"RC_OVERRIDE_TIME": 1}, **kw)
+
+
+def _cross_track(records, seq):
+    return np.array([abs(r.setpoint.cross_track_m) for r in records
+                     if r.setpoint is not None and r.setpoint.step_index == seq and r.setpoint.cross_track_m is not None])
+
+
+def test_the_autopilots_mission_is_flown_in_wind_and_waves_and_reported_as_ardupilot_does():
+    gcs = MemoryGcs()
+    w = _world(mission_source="autopilot", gcs=gcs)
+    w.ap.mission.replace_all([_item(0, 16), _item(1, 178, p2=1.0, frame=2), _item(2, 16, 20.0, 0.0, p2=2.0),
+                              _item(3, 19, 20.0, 20.0, p1=20.0), _item(4, 16, 0.0, 20.0), _item(5, 21),
+                              _item(6, 20)])
+    w.run(140.0)
+    op = w.app.operator
+    assert op.reached == [2, 3, 4, 6]
+    assert "companion: skipped #5 LAND: a boat does not land" in op.sent_texts
+    # legs: line of sight keeps the boat on the line in 5 m/s wind and 0.2 m waves
+    xt = np.concatenate([_cross_track(w.records, s) for s in (2, 4, 6)])
+    assert np.percentile(xt, 95) < 2.0, np.percentile(xt, 95)
+    # the loiter: 20 s on station (from arrival to the next leg), within a tick
+    arrive = w.first(lambda r: r.setpoint is not None and r.setpoint.step_index == 3
+                     and r.setpoint.hold_north_m is not None, 0.0).t_s
+    leave = w.first(lambda r: r.setpoint is not None and r.setpoint.step_index == 4, arrive).t_s
+    assert abs((leave - arrive) - 20.0) <= TICK_S + 1e-6
+    on_station = [math.hypot(r.nav.north_m - r.setpoint.hold_north_m, r.nav.east_m - r.setpoint.hold_east_m)
+                  for r in w.records if arrive <= r.t_s < leave]
+    assert max(on_station) < 4.0
+    # what the ground station saw: ArduPilot's progress messages from the companion's component
+    reached = [m.seq for m in gcs.of_type("MISSION_ITEM_REACHED", 191)]
+    assert reached == [2, 3, 4, 6]
+    current = gcs.of_type("MISSION_CURRENT", 191)
+    assert [m.seq for m in current][:1] == [2] and {m.total for m in current} == {6}
+    assert sorted({m.seq for m in current}) == [2, 3, 4, 6]
+    r = Reassembly()
+    texts = [t for m in gcs.of_type("STATUSTEXT", 191) if (t := r.add(m.get_srcSystem(), m.id, m.chunk_seq, m.text.encode()))]
+    assert "Reached waypoint #3 dist 3m" in texts or any(t.startswith("Reached waypoint #3 dist") for t in texts)
+    assert "companion: mission of 6 items: flying 5, skipping 1" in texts
+    beats = gcs.of_type("HEARTBEAT", 191)
+    assert beats and {(b.type, b.autopilot, b.get_srcSystem()) for b in beats} == {
+        (mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 1)}
+    assert 0.9 * 140 <= len(beats) <= 1.1 * 150
+    values = gcs.of_type("NAMED_VALUE_FLOAT", 191)
+    names = {v.name for v in values}
+    assert {"along_s", "lat_s", "along_d", "lat_d", "hdg_sp_deg", "xtrack_m", "hold_err_m"} <= names
+    assert all(len(n) <= 10 for n in names)
+    times = sorted({v.time_boot_ms for v in values if v.name == "hdg_sp_deg"})
+    assert abs(np.median(np.diff(times)) - 250) <= 20      # 4 Hz
+
+
+def test_an_upload_mid_mission_is_picked_up_within_two_seconds():
+    w = _world(mission_source="autopilot")
+    w.ap.mission.replace_all([_item(0, 16), _item(1, 16, 40.0, 0.0), _item(2, 17, 40.0, 0.0)])
+    t_up = 20.0
+    w.at(t_up, lambda: w.ap.mission.replace_all([_item(0, 16), _item(1, 16, 0.0, 30.0), _item(2, 16, 30.0, 30.0),
+                                                 _item(3, 17, 30.0, 30.0)]))
+    w.run(60.0)
+    picked = w.first(lambda r: r.setpoint is not None and r.setpoint.step_name == "WAYPOINT #1"
+                     and r.setpoint.heading_rad is not None and math.cos(r.setpoint.heading_rad) < 0.7, t_up)
+    assert picked.t_s - t_up <= 2.0
+    assert w.app.operator.guide.mission.total == 3
+
+
+def test_go_to_from_the_map_then_hold_speed_and_pause_with_acks():
+    gcs = MemoryGcs()
+    w = _world(gcs=gcs)   # the YAML mission (holding here) until the operator clicks
+    target_n, target_e, speed = 25.0, -10.0, 0.8
+
+    def reposition():
+        gcs.send(gcs.mav.command_int_encode(1, 1, mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_CMD_DO_REPOSITION,
+                                            0, 0, speed, 1, 0, float("nan"), int(round((LAT0 + target_n * M_LAT) * 1e7)),
+                                            int(round((LON0 + target_e * M_LON) * 1e7)), 0.0))
+    t_click = 10.0
+    w.at(t_click, reposition)
+    w.at(70.0, lambda: gcs.send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_DO_CHANGE_SPEED, 0,
+                                                            1, 25.0, -1, 0, 0, 0, 0)))       # out of range
+    w.at(71.0, lambda: gcs.send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0,
+                                                            0, 0, 0, 0, 0, 0, 0)))
+    w.run(80.0)
+    acks = [(a.command, a.result, a.get_srcComponent()) for a in gcs.of_type("COMMAND_ACK")]
+    assert acks == [(mavlink2.MAV_CMD_DO_REPOSITION, mavlink2.MAV_RESULT_ACCEPTED, 1),
+                    (mavlink2.MAV_CMD_DO_CHANGE_SPEED, mavlink2.MAV_RESULT_DENIED, 191),
+                    (mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, mavlink2.MAV_RESULT_ACCEPTED, 191)]
+    # inside the acceptance radius (3 m) within the time the distance and speed allow, plus 50 %
+    # for starting, turning and arriving slowly (the last 8 m at distance / 8 s)
+    dist = math.hypot(target_n, target_e)
+    budget_s = 1.5 * (dist / speed) + 8.0
+    inside = w.first(lambda r: math.hypot(r.nav.north_m - target_n, r.nav.east_m - target_e) < 3.0, t_click)
+    assert inside.t_s - t_click <= budget_s, (inside.t_s - t_click, budget_s)
+    assert w.records[int(65 / TICK_S)].setpoint.step_name == "go to"
+    assert w.records[-1].setpoint.step_name == "hold"
+    assert "companion: speed 25 m/s refused: allowed 0 .. 20 m/s" in w.app.operator.sent_texts
