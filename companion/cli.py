@@ -79,7 +79,16 @@ def _cmd_run(args) -> int:
     if not args.mission and not (MISSION_DIR / f"default_{controller.profile}.yaml").exists():
         raise UsageError(f"controller {controller.name} ({controller.profile}) has no default mission: "
                          f"give --mission FILE")
-    mission = load_mission(args.mission) if args.mission else load_mission(f"default_{controller.profile}")
+    from companion import mission_plan
+    mission_source = "autopilot" if args.mission == mission_plan.AUTOPILOT else "yaml"
+    if mission_source == "autopilot":
+        if controller.profile not in mission_plan.AUTOPILOT_PROFILES:
+            raise UsageError(f"--mission autopilot: controller {controller.name} is {controller.profile}; the "
+                             f"autopilot's missions hold station at loiter points and at the end, so they need a "
+                             f"station-keeping controller (e.g. mu_asv_station)")
+        mission = mission_plan.waiting_mission()
+    else:
+        mission = load_mission(args.mission) if args.mission else load_mission(f"default_{controller.profile}")
     check_files(vehicle, controller, mission)
     joystick = None
     if args.joystick:
@@ -115,7 +124,7 @@ def _cmd_run(args) -> int:
                         joystick=joystick, gcs=gcs, pilot_channel=args.pilot_channel,
                         overrun_periods=scaled_overrun_periods(args.overrun_periods, controller.safety.overrun_periods,
                                                                args.clock, args.speedup),
-                        set_override_timeout=args.set_override_timeout)
+                        set_override_timeout=args.set_override_timeout, mission_source=mission_source)
         install_signal_handlers(app)
         app.connect()
     except StartupError as exc:
@@ -346,7 +355,8 @@ def add_run_arguments(p) -> None:
                         "tcp:HOST:PORT")
     p.add_argument("--vehicle", required=True, help="vehicle file (physical, or identified first-order)")
     p.add_argument("--controller", required=True, help="controller file or name in params/controllers")
-    p.add_argument("--mission", help="mission file or name in params/missions")
+    p.add_argument("--mission", help="mission file or name in params/missions, or 'autopilot': fly the mission "
+                                     "uploaded to the autopilot (QGroundControl, MAVProxy 'wp load')")
     p.add_argument("--rate", type=usage.rate_hz, help="control rate, 10-200 Hz (default: the controller file's)")
     p.add_argument("--output", default="rc-override", choices=("rc-override", "rc-passthrough", "servo", "manual-control"))
     p.add_argument("--log", help="folder for the logs: each run writes DIR/<UTC time>/companion.csv and "

@@ -267,3 +267,16 @@ class PlanGuide:
                                               acceptance_radius_m, self.default_speed_m_s, self.home)
         self.events.extend(ev)
         return sp
+
+
+AUTOPILOT = "autopilot"   # ``companion run --mission autopilot``: fly the mission stored in the autopilot
+AUTOPILOT_PROFILES = ("station-keeping",)   # it holds station at loiters, at the end and until it has a mission
+
+
+def waiting_mission():
+    """What the companion flies until the autopilot's mission is downloaded (and when it is empty):
+    station keeping where it is, on the heading it has."""
+    from companion.config.mission import parse_mission
+    return parse_mission({"name": "autopilot mission", "source": AUTOPILOT,
+                          "steps": [{"name": "waiting for the autopilot's mission", "duration_s": 1e6, "hold": "here",
+                                     "heading_deg": "here"}]}, "<autopilot>")
