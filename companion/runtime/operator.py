@@ -28,7 +28,7 @@ from companion.mission_plan import PlanGuide, convert, current_seq, goto_plan, h
 log = logging.getLogger("companion")
 
 NAMED_VALUE_HZ = 4.0   # QGC's inspector plots it; ~10 values x 4 Hz is ~1.2 kB/s, a fifth of a 57600-baud radio
-MISSION_CURRENT_HZ = 1.0
+
 WATCH_MISSION_CURRENT_US = 500_000   # the autopilot's MISSION_CURRENT at 2 Hz: a new upload seen within 0.5 s
 # diag keys -> NAMED_VALUE_FLOAT names (<= 10 characters): sliding surfaces, disturbance estimates, set-points
 NAMED_VALUES = (("surge_s", "surge_s"), ("heading_s", "hdg_s"), ("yaw_rate_s", "yawrate_s"), ("along_s", "along_s"),
@@ -65,7 +65,6 @@ class Operator:
         self._text_id = 0
         self._next_beat_s = 0.0
         self._next_values_s = 0.0
-        self._next_current_s = 0.0
         self._last_current: int | None = None
         self._watch_requested = False
         self.sent_texts: list[str] = []       # what the operator was told (tests, logs)
@@ -289,8 +288,10 @@ class Operator:
         if g.mission is None:
             return
         seq = current_seq(g.mission, g.progress)
-        if seq != self._last_current or now >= self._next_current_s or now < self._next_current_s - 2.0:
-            self._last_current, self._next_current_s = seq, now + 1.0 / MISSION_CURRENT_HZ
+        # on change only: MAVProxy's wp module prints every MISSION_CURRENT whatever its component, and
+        # the autopilot's own (seq 0: it does not run the mission in MANUAL) would alternate with ours
+        if seq != self._last_current:
+            self._last_current = seq
             state = mavlink2.MISSION_STATE_COMPLETE if g.progress.done else mavlink2.MISSION_STATE_ACTIVE
             total = g.mission.total or 0xFFFF
             self._to_gcs(mavlink2.MAVLink_mission_current_message(seq, total, state, 1))

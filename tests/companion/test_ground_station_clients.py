@@ -133,3 +133,62 @@ def test_mavsdk_uploads_the_companion_flies_it_and_picks_up_a_new_upload(tmp_pat
     held = np.array([s == "LOITER #3" for s in step]) & np.array([r["sp_hold_north_m"] != "" for r in rows])
     held_s = t[held][-1] - t[held][0]
     assert abs(held_s - 15.0) < 0.2, held_s
+
+
+def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_and_shows_whole_statustext(tmp_path):
+    """MAVProxy headless on ``--gcs``: ``wp load`` goes through the companion to the autopilot, ``wp list``
+    reads it back, and the companion sees the upload's MISSION_ACK and downloads it again."""
+    from pathlib import Path
+    gcs_port = _free_udp_port()
+    wp = tmp_path / "mission.txt"
+    lat, lon = LAT0 + 20 * M_LAT, LON0
+    wp.write_text("QGC WPL 110\n"
+                  f"0\t1\t0\t16\t0\t0\t0\t0\t{LAT0:.7f}\t{LON0:.7f}\t0\t1\n"
+                  f"1\t0\t3\t16\t0\t2\t0\t0\t{lat:.7f}\t{lon:.7f}\t0\t1\n"
+                  f"2\t0\t3\t21\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t0\t1\n"
+                  f"3\t0\t3\t17\t0\t0\t0\t0\t{lat:.7f}\t{lon:.7f}\t0\t1\n")
+    with SitlProcess(vehicle="mu_asv", speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",), exit_after_s=200) as sitl:
+        comp = subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect",
+                                 f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--controller",
+                                 "mu_asv_station", "--mission", "autopilot", "--arm", "--clock", "vehicle",
+                                 "--speedup", str(SPEEDUP), "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+                                 "--set-override-timeout", "--log-level", "info"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
+        mp = subprocess.Popen([sys.executable, str(Path(sys.executable).parent / "mavproxy.py"),
+                               f"--master=udpout:127.0.0.1:{gcs_port}", "--nowait", "--streamrate=-1"],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              cwd=tmp_path, env=gcs_env(tmp_path))
+
+        def send(cmd, wait_s):
+            mp.stdin.write(cmd + "\n")
+            mp.stdin.flush()
+            time.sleep(wait_s)
+        try:
+            time.sleep(8.0)   # the companion's start-up (EKF, arming) and MAVProxy's parameter fetch
+            # MAVProxy's console prints the STATUSTEXT of its target component only (the autopilot's,
+            # found from the first heartbeat); 0 = every component of the boat, the companion's 191 too
+            send("set target_component 0", 0.5)
+            send(f"wp load {wp}", 4.0)
+            send("wp list", 3.0)
+            send("exit", 0.5)
+            out = mp.communicate(timeout=20)[0]
+        finally:
+            for p in (mp, comp):
+                if p.poll() is None:
+                    p.terminate()
+                    try:
+                        p.wait(20)
+                    except subprocess.TimeoutExpired:
+                        p.kill()
+                        p.wait()
+            err = comp.stderr.read()
+            comp.stdout.close()
+            comp.stderr.close()
+    assert "Sent all 4 waypoints" in out or "Loaded 4 waypoints" in out, out[-3000:]
+    assert "Saved 4 waypoints" in out, out[-3000:]              # wp list: what the autopilot now holds
+    # the upload went through the companion: it saw the autopilot's MISSION_ACK and downloaded it again
+    assert "mission: a ground station changed the mission: downloading again" in err, err[-2000:]
+    # and told the operator, whole: 51 characters in two MAVLink 2 chunks, joined by MAVProxy
+    whole = "companion: mission of 3 items: flying 2, skipping 1"
+    assert len(whole) > 50 and f"AP: {whole}\n" in out, out[-3000:]
+    assert "AP: companion: skipped #2 LAND: a boat does not land" in out
