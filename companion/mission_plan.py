@@ -4,7 +4,7 @@
 items the companion can fly and the ones it skips, each with why.  ``plan_setpoint``: one tick of
 guidance along the plan -> the same ``Setpoint`` the YAML missions give the controllers, the new
 progress, and what happened (``Reached``: ArduPilot's MISSION_ITEM_REACHED and "Reached waypoint
-#N dist Xm").  ``PlanGuide`` carries the progress between ticks and the operator's overrides (go to
+#N", as Rover words it).  ``PlanGuide`` carries the progress between ticks and the operator's overrides (go to
 a point and hold, hold here, change speed) for the ``Pipeline``.
 
 What it flies, as ArduPilot Rover does where it can:
@@ -135,6 +135,13 @@ def convert(items: tuple[Item, ...] | list[Item]) -> Plan:
 class Reached:
     seq: int
     distance_m: float
+    hold_s: float | None = None     # the time it will stay (None: for ever)
+
+    def text(self) -> str:
+        """Rover's words (mode_auto.cpp), so that the operator reads what ArduPilot would say."""
+        if self.hold_s:
+            return f"Reached waypoint #{self.seq}. Loiter for {int(self.hold_s)} seconds"
+        return f"Reached waypoint #{self.seq}"
 
 
 @dataclass(frozen=True)
@@ -200,7 +207,7 @@ def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: f
                     speed = min(speed, max(APPROACH_MIN_M_S, dist / APPROACH_S))
                 return (Setpoint(step_index=item.seq, step_name=name, neutral=False, surge_m_s=speed,
                                  heading_rad=heading, cross_track_m=cross), progress, tuple(events))
-            events.append(Reached(item.seq, dist))
+            events.append(Reached(item.seq, dist, item.hold_s))
             held = math.radians(item.heading_deg) if item.heading_deg is not None else nav.heading_rad
             progress = replace(progress, arrived_s=now_s, heading_rad=held)
         if item.kind is not Kind.RTL and item.hold_s is not None and now_s - progress.arrived_s >= item.hold_s:

@@ -152,7 +152,7 @@ class Companion:
             tel.observe(m, clock.now(), tgt)
         self.operator.on_autopilot(msgs)
         if self.gcs is not None:
-            self.gcs.forward_to_gcs([m for m in msgs if not self.operator.is_for_us(m)])
+            self.gcs.forward_to_gcs([self.operator.outgoing(m) for m in msgs if not self.operator.is_for_us(m)])
             for g in self.gcs.poll():
                 if self.operator.on_gcs(g):
                     continue  # a command for the companion (or one it flies instead of the autopilot)

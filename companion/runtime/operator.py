@@ -8,7 +8,7 @@
   converted with ``companion.mission_plan`` (pure), flown through ``PlanGuide`` by the Pipeline;
   downloaded again when the autopilot says its mission changed (MISSION_CURRENT.total, as ArduPilot
   fills it; a MISSION_ACK ACCEPTED from the autopilot to an uploading ground station).  Progress
-  as ArduPilot reports it: MISSION_CURRENT, MISSION_ITEM_REACHED, "Reached waypoint #N dist Xm".
+  as ArduPilot reports it: MISSION_CURRENT, MISSION_ITEM_REACHED, "Reached waypoint #N".
 - Commands from the ground station (COMMAND_INT / COMMAND_LONG, SET_POSITION_TARGET_GLOBAL_INT):
   go to a point and hold, change speed, pause / continue; each COMMAND_* gets its COMMAND_ACK.
 
@@ -65,7 +65,6 @@ class Operator:
         self._text_id = 0
         self._next_beat_s = 0.0
         self._next_values_s = 0.0
-        self._last_current: int | None = None
         self._watch_requested = False
         self.sent_texts: list[str] = []       # what the operator was told (tests, logs)
         self.reached: list[int] = []
@@ -239,7 +238,6 @@ class Operator:
     def _install(self, plan) -> None:
         self.guide.set_mission(plan)
         self._ap_total = plan.total
-        self._last_current = None
         flown = sum(1 for i in plan.items)
         self.statustext(f"companion: mission of {plan.total} items: flying {flown}, skipping {len(plan.skipped)}",
                         mavlink2.MAV_SEVERITY_INFO)
@@ -281,20 +279,26 @@ class Operator:
         for ev in g.events:
             self.reached.append(ev.seq)
             self._to_all(lambda mav, s=ev.seq: mav.mission_item_reached_encode(s))
-            # Rover's words (mode_auto.cpp), so that the operator reads what ArduPilot would say
-            self.statustext(f"Reached waypoint #{ev.seq} dist {int(round(ev.distance_m))}m",
-                            mavlink2.MAV_SEVERITY_INFO)
+            self.statustext(ev.text(), mavlink2.MAV_SEVERITY_INFO)
         g.events.clear()
-        if g.mission is None:
-            return
+
+    def outgoing(self, m):
+        """A frame from the autopilot on its way to the ground station.  While the companion flies the
+        autopilot's mission, the autopilot's own MISSION_CURRENT says seq 0 / not started (ArduPilot
+        runs no mission in MANUAL): the companion, the router between them, puts its progress in
+        (seq, mission_state, mission_mode 1) so that QGroundControl's map and MAVProxy show the
+        waypoint being flown, with the autopilot's total and sequence number kept."""
+        g = self.guide
+        if m.get_type() != "MISSION_CURRENT" or m.get_srcComponent() != 1 or g.mission is None:
+            return m
         seq = current_seq(g.mission, g.progress)
-        # on change only: MAVProxy's wp module prints every MISSION_CURRENT whatever its component, and
-        # the autopilot's own (seq 0: it does not run the mission in MANUAL) would alternate with ours
-        if seq != self._last_current:
-            self._last_current = seq
-            state = mavlink2.MISSION_STATE_COMPLETE if g.progress.done else mavlink2.MISSION_STATE_ACTIVE
-            total = g.mission.total or 0xFFFF
-            self._to_gcs(mavlink2.MAVLink_mission_current_message(seq, total, state, 1))
+        state = mavlink2.MISSION_STATE_COMPLETE if g.progress.done else mavlink2.MISSION_STATE_ACTIVE
+        enc = mavlink2.MAVLink(None, srcSystem=m.get_srcSystem(), srcComponent=1)
+        enc.seq = m.get_seq()
+        out = mavlink2.MAVLink_mission_current_message(seq, getattr(m, "total", 0) or g.mission.total or 0xFFFF,
+                                                       state, 1)
+        out.pack(enc)
+        return out
 
 
 def t_int(m) -> bool:

@@ -119,7 +119,7 @@ def test_mavsdk_uploads_the_companion_flies_it_and_picks_up_a_new_upload(tmp_pat
     # from the upload's end (MAVSDK returned) to the companion's announcement, in vehicle seconds
     assert (picked[0] - t_acked) * SPEEDUP <= 2.0, (picked[0] - t_acked, t_acked - t_up)
     texts = [t for _, t in listener.texts]
-    assert "Reached waypoint #3 dist" in " ".join(texts) and "companion: mission of 5 items: flying 5, skipping 0" in texts
+    assert "Reached waypoint #3. Loiter for 15 seconds" in texts and "companion: mission of 5 items: flying 5, skipping 0" in texts
     rows = list(csv.DictReader(open(tmp_path / "log" / "latest" / "companion.csv")))
     t = np.array([float(r["t_s"]) for r in rows])
     step = [r["step"] for r in rows]

@@ -59,12 +59,15 @@ def test_the_autopilots_mission_is_flown_in_wind_and_waves_and_reported_as_ardup
     # what the ground station saw: ArduPilot's progress messages from the companion's component
     reached = [m.seq for m in gcs.of_type("MISSION_ITEM_REACHED", 191)]
     assert reached == [2, 3, 4, 6]
-    current = gcs.of_type("MISSION_CURRENT", 191)
-    assert [m.seq for m in current][:1] == [2] and {m.total for m in current} == {6}
-    assert sorted({m.seq for m in current}) == [2, 3, 4, 6]
+    # the autopilot's MISSION_CURRENT (compid 1) carries the companion's progress on the way to the GCS
+    current = [m for m in gcs.of_type("MISSION_CURRENT", 1) if m.mission_mode == 1]
+    assert current and {m.total for m in current} == {6}
+    assert {m.mission_state for m in current} == {mavlink2.MISSION_STATE_ACTIVE}
+    seqs = [m.seq for m in current]
+    assert [s for i, s in enumerate(seqs) if i == 0 or s != seqs[i - 1]] == [2, 3, 4, 6]
     r = Reassembly()
     texts = [t for m in gcs.of_type("STATUSTEXT", 191) if (t := r.add(m.get_srcSystem(), m.id, m.chunk_seq, m.text.encode()))]
-    assert "Reached waypoint #3 dist 3m" in texts or any(t.startswith("Reached waypoint #3 dist") for t in texts)
+    assert "Reached waypoint #2" in texts and "Reached waypoint #3. Loiter for 20 seconds" in texts
     assert "companion: mission of 6 items: flying 5, skipping 1" in texts
     beats = gcs.of_type("HEARTBEAT", 191)
     assert beats and {(b.type, b.autopilot, b.get_srcSystem()) for b in beats} == {
