@@ -126,6 +126,8 @@ def _cmd_run(args) -> int:
                                                                args.clock, args.speedup),
                         set_override_timeout=args.set_override_timeout, mission_source=mission_source)
         install_signal_handlers(app)
+        if log_dir:   # the live parameters, when the ground station asks to store them
+            app.operator.params_out = log_dir / "controller_live.yaml"
         app.connect()
     except StartupError as exc:
         print(f"companion: refusing to start: {exc}", file=sys.stderr)

@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import logging
 import math
+import struct
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from companion import mission_protocol as mp
 from companion import statustext
+from companion.config import live_params
 from companion.mission_plan import PlanGuide, convert, current_seq, goto_plan, hold_here_plan
 
 log = logging.getLogger("companion")
@@ -37,6 +39,7 @@ NAMED_VALUES = (("surge_s", "surge_s"), ("heading_s", "hdg_s"), ("yaw_rate_s", "
 COMMANDS_TAKEN = frozenset({mavlink2.MAV_CMD_DO_REPOSITION, mavlink2.MAV_CMD_DO_CHANGE_SPEED,
                             mavlink2.MAV_CMD_DO_PAUSE_CONTINUE})
 COMPANION_COMPID = 191
+FTP_OPEN_RO, FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 4, 129, 1, 10   # MAVFTP opcodes and errors
 
 
 def _diag_values(rec) -> list[tuple[str, float]]:
@@ -68,6 +71,7 @@ class Operator:
         self._watch_requested = False
         self.sent_texts: list[str] = []       # what the operator was told (tests, logs)
         self.reached: list[int] = []
+        self.params_out = None                 # where MAV_CMD_PREFLIGHT_STORAGE writes the controller (YAML)
         app.pipeline.guide = self.guide
 
     # ----- identity towards the ground station -------------------------------------------------
@@ -154,6 +158,12 @@ class Operator:
                     self._to_gcs(ack)
                     own.srcComponent = saved
                 return True
+        elif t.startswith("PARAM_") and target_comp == COMPANION_COMPID:
+            self._param(m)
+            return True
+        elif t == "FILE_TRANSFER_PROTOCOL" and target_comp == COMPANION_COMPID:
+            self._ftp_nak(m)
+            return True
         elif t == "SET_POSITION_TARGET_GLOBAL_INT" and target_comp in (0, 1, COMPANION_COMPID) \
                 and (target_comp == COMPANION_COMPID or self._in_command()):
             if not m.type_mask & 0b111:   # position given
@@ -194,7 +204,68 @@ class Operator:
                 self.guide.resume()
                 self.statustext("companion: continuing the mission", mavlink2.MAV_SEVERITY_INFO)
             return mavlink2.MAV_RESULT_ACCEPTED
+        if cmd == mavlink2.MAV_CMD_PREFLIGHT_STORAGE and m.param1 == 1:
+            return self._write_params()
         return mavlink2.MAV_RESULT_UNSUPPORTED
+
+    # ----- live parameters: the controller's gains on the companion's component ---------------------
+    def _param_value(self, spec, index: int, count: int):
+        ptype = mavlink2.MAV_PARAM_TYPE_INT32 if spec.integer else mavlink2.MAV_PARAM_TYPE_REAL32
+        # ArduPilot's C-cast encoding: an integer's value as a float (PARAM_ENCODE_C_CAST)
+        return mavlink2.MAVLink_param_value_message(spec.name.encode(), spec.value, ptype, count, index)
+
+    def _param(self, m) -> None:
+        specs = live_params.table(self.app.cfg)
+        by_name = {s.name: i for i, s in enumerate(specs)}
+        t = m.get_type()
+        if t == "PARAM_REQUEST_LIST":
+            for i, spec in enumerate(specs):
+                self._to_gcs(self._param_value(spec, i, len(specs)))
+        elif t == "PARAM_REQUEST_READ":
+            i = m.param_index if m.param_index >= 0 else by_name.get(m.param_id, -1)
+            if 0 <= i < len(specs):
+                self._to_gcs(self._param_value(specs[i], i, len(specs)))
+        elif t == "PARAM_SET":
+            i = by_name.get(m.param_id)
+            if i is None:
+                self.statustext(f"companion: no parameter {m.param_id}")
+                return
+            spec = specs[i]
+            value = float(f"{m.param_value:.7g}")   # float32 on the wire: back to the digits the operator typed
+            try:
+                new = live_params.with_value(self.app.cfg, spec, value)
+            except live_params.ConfigError as exc:
+                self.statustext(f"companion: {spec.name} {value:g} refused: {exc.problem}")
+            else:
+                self.app.cfg = self.app.pipeline.cfg = new
+                log.warning("parameter %s (%s) = %g (was %g)", spec.name, spec.key, value, spec.value)
+                specs = live_params.table(new)
+                self.statustext(f"companion: {spec.name} = {value:g} (was {spec.value:g})",
+                                mavlink2.MAV_SEVERITY_INFO)
+            # always answered with the value it now has (QGC and MAVProxy wait for it), refused or not
+            self._to_gcs(self._param_value(specs[i], i, len(specs)))
+
+    def _ftp_nak(self, m) -> None:
+        """MAVFTP: the companion has no files to serve; a NAK (file not found for an open) sends
+        MAVProxy's and QGC's parameter download straight to PARAM_REQUEST_LIST."""
+        seq, session, opcode = struct.unpack_from("<HBB", bytes(m.payload), 0)
+        error = FTP_ERR_FILE_NOT_FOUND if opcode == FTP_OPEN_RO else FTP_ERR_FAIL
+        reply = struct.pack("<HBBBBBBI", (seq + 1) & 0xFFFF, session, FTP_NAK, 1, opcode, 0, 0, 0) + bytes([error])
+        self._to_gcs(mavlink2.MAVLink_file_transfer_protocol_message(0, m.get_srcSystem(), m.get_srcComponent(),
+                                                                     list(reply.ljust(251, b"\0"))))
+
+    def _write_params(self) -> int:
+        if self.params_out is None:
+            self.statustext("companion: no file to write the parameters to: start with --log DIR")
+            return mavlink2.MAV_RESULT_DENIED
+        try:
+            live_params.write_yaml(self.app.cfg, self.params_out, "Written by the companion from the live "
+                                   "parameters (MAV_CMD_PREFLIGHT_STORAGE).")
+        except OSError as exc:
+            self.statustext(f"companion: cannot write {self.params_out}: {exc.strerror or exc}")
+            return mavlink2.MAV_RESULT_FAILED
+        self.statustext(f"companion: parameters written to {self.params_out}", mavlink2.MAV_SEVERITY_INFO)
+        return mavlink2.MAV_RESULT_ACCEPTED
 
     def _goto(self, lat: float, lon: float, speed: float | None, heading: float | None, how: str) -> None:
         if speed is not None:

@@ -5,6 +5,7 @@ endpoint sees the progress (MISSION_ITEM_REACHED, STATUSTEXT) from the companion
 import asyncio
 import csv
 import math
+import re
 import socket
 import subprocess
 import sys
@@ -135,9 +136,11 @@ def test_mavsdk_uploads_the_companion_flies_it_and_picks_up_a_new_upload(tmp_pat
     assert abs(held_s - 15.0) < 0.2, held_s
 
 
-def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_and_shows_whole_statustext(tmp_path):
+def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gain_and_shows_whole_statustext(tmp_path):
     """MAVProxy headless on ``--gcs``: ``wp load`` goes through the companion to the autopilot, ``wp list``
-    reads it back, and the companion sees the upload's MISSION_ACK and downloads it again."""
+    reads it back, the companion sees the upload's MISSION_ACK, downloads it again and flies it; its
+    STATUSTEXT over 50 characters arrive whole; ``param show`` / ``param set`` of a companion gain on
+    its component (191), out of range refused with the YAML's own message."""
     from pathlib import Path
     gcs_port = _free_udp_port()
     wp = tmp_path / "mission.txt"
@@ -170,6 +173,13 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_and_shows_
             send("set target_component 0", 0.5)
             send(f"wp load {wp}", 4.0)
             send("wp list", 3.0)
+            # the companion's gains: its own component's parameters
+            send("set target_component 191", 0.5)
+            send("param fetch", 3.0)
+            send("param show ALONG_S11", 0.5)
+            send("param set ALONG_S11 12.5", 1.0)
+            send("param set ALONG_S11 100000", 1.0)
+            send("param show ALONG_S11", 0.5)
             send("exit", 0.5)
             out = mp.communicate(timeout=20)[0]
         finally:
@@ -192,3 +202,10 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_and_shows_
     whole = "companion: mission of 3 items: flying 2, skipping 1"
     assert len(whole) > 50 and f"AP: {whole}\n" in out, out[-3000:]
     assert "AP: companion: skipped #2 LAND: a boat does not land" in out
+    assert "AP: Reached waypoint #1" in out                    # and flew it
+    # the companion's gains through the parameter protocol: listed, shown, set, out of range refused
+    assert "Received 60 parameters" in out
+    assert re.search(r"ALONG_S11\s+14\.0\n", out) and re.search(r"ALONG_S11\s+12\.5\n", out), out[-2000:]
+    assert "AP: companion: ALONG_S11 = 12.5 (was 14)" in out
+    assert "AP: companion: ALONG_S11 100000 refused: 100000.0 is out of range; allowed 1e-06 .. 10000" in out
+    assert out.index("refused") < [m.start() for m in re.finditer(r"ALONG_S11\s+12\.5", out)][-1]

@@ -3,6 +3,7 @@ mission downloaded and flown in wind and waves, an upload mid-mission picked up,
 from the map, speed changes, and what the operator sees (whole STATUSTEXT, the companion's
 heartbeat, NAMED_VALUE_FLOAT, MISSION_CURRENT / MISSION_ITEM_REACHED)."""
 import math
+from dataclasses import replace
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -123,3 +124,34 @@ def test_go_to_from_the_map_then_hold_speed_and_pause_with_acks():
     assert w.records[int(65 / TICK_S)].setpoint.step_name == "go to"
     assert w.records[-1].setpoint.step_name == "hold"
     assert "companion: speed 25 m/s refused: allowed 0 .. 20 m/s" in w.app.operator.sent_texts
+
+
+def test_live_parameters_on_the_companions_component_validated_and_written_back(tmp_path):
+    from companion.config.controller import load_controller
+    gcs = MemoryGcs()
+    w = _world(gcs=gcs)
+    w.app.operator.params_out = tmp_path / "live.yaml"
+    send = gcs.send
+    w.at(5.0, lambda: send(gcs.mav.param_request_list_encode(1, 191)))
+    w.at(6.0, lambda: send(gcs.mav.param_set_encode(1, 191, b"ALONG_S11", 12.5, mavlink2.MAV_PARAM_TYPE_REAL32)))
+    w.at(7.0, lambda: send(gcs.mav.param_set_encode(1, 191, b"ALONG_S11", 1e5, mavlink2.MAV_PARAM_TYPE_REAL32)))
+    w.at(8.0, lambda: send(gcs.mav.param_request_read_encode(1, 191, b"GUID_ACC_RAD", -1)))
+    w.at(9.0, lambda: send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_PREFLIGHT_STORAGE, 0,
+                                                       1, 0, 0, 0, 0, 0, 0)))
+    w.run(10.0)
+    values = gcs.of_type("PARAM_VALUE", 191)
+    listed = [v for v in values if v.param_id != "ALONG_S11" or v.param_value == 14.0]
+    count = listed[0].param_count
+    assert count == 60 and sorted(v.param_index for v in listed[:count]) == list(range(count))
+    assert {v.param_id: v.param_value for v in listed[:count]}["SURGE_ETA"] == np.float32(0.05)
+    sets = [v for v in values if v.param_id == "ALONG_S11"][1:]
+    assert [v.param_value for v in sets] == [12.5, 12.5]          # set, then refused: still 12.5
+    assert w.app.cfg.station.along.s11 == 12.5 and w.app.pipeline.cfg.station.along.s11 == 12.5
+    assert "companion: ALONG_S11 100000 refused: 100000.0 is out of range; allowed 1e-06 .. 10000" \
+        in w.app.operator.sent_texts
+    assert [(v.param_id, v.param_value) for v in values if v.param_id == "GUID_ACC_RAD"] == [("GUID_ACC_RAD", 3.0)] * 2
+    acks = [(a.command, a.result) for a in gcs.of_type("COMMAND_ACK")]
+    assert acks == [(mavlink2.MAV_CMD_PREFLIGHT_STORAGE, mavlink2.MAV_RESULT_ACCEPTED)]
+    back = load_controller(tmp_path / "live.yaml")      # the file reads back as the live gains
+    assert replace(back, source="") == replace(w.app.cfg, source="")
+    assert back.source.endswith("Written by the companion from the live parameters (MAV_CMD_PREFLIGHT_STORAGE).")
