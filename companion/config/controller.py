@@ -164,6 +164,20 @@ class SafetyLimits:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Engage:
+    """Who puts the companion in command from the ground (``runtime.operator``, ``runtime.engage``)."""
+    source: str = choice(("always", "rc", "command"), default="always",
+                         doc="always: in command whenever the safety machine allows (the autopilot in MANUAL, "
+                             "armed); rc: while the switch on rc_channel is up; command: after "
+                             "COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM 1 to the companion's component (191), "
+                             "until ... 0. Leaving MANUAL (HOLD, RTL, a failsafe) always takes it out of command")
+    rc_channel: int = integer(1, 18, default=7, doc="rc: the switch's channel (RC7 on most boat transmitters)")
+    rc_on_us: float = number(900.0, 2100.0, default=1700.0, doc="rc: in command at or above this")
+    rc_off_us: float = number(900.0, 2100.0, default=1300.0,
+                              doc="rc: out of command at or below this; in between it stays as it was")
+
+
+@dataclass(frozen=True, kw_only=True)
 class Controller:
     name: str = text()
     profile: str = choice(PROFILES)
@@ -176,6 +190,7 @@ class Controller:
     station: StationKeeping = field(default_factory=StationKeeping)
     guidance: Guidance = field(default_factory=Guidance)
     safety: SafetyLimits = field(default_factory=SafetyLimits)
+    engage: Engage = field(default_factory=Engage)
     source: str = text(default="")
 
     def __post_init__(self):

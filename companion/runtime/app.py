@@ -399,6 +399,7 @@ class Companion:
         action, self.safety_state, events = safety.step(self.safety_state, now, faults, self.safety_params)
         for e in events:
             self._announce(e)
+        action = self.operator.gate(action, now)   # engaged from the ground (RC switch, command) or not
         sp, pwm, diag = None, None, {}
         mav, tgt = (self.link.mav, self.link.target_system) if self.link.conn is not None else (None, 1)
         if action == safety.COMMAND:
@@ -468,9 +469,12 @@ class Companion:
             self._announce(f"stop: {reason}")
             mav, tgt = self.link.mav, self.link.target_system
             speedup = max(1.0, clock.speedup)
-            for frames, hold_s in ((lambda: self.backend.messages(mav, tgt, self.pipeline.neutral()),
-                                    self.safety_params.neutral_hold_s),
-                                   (lambda: self.backend.release(mav, tgt), RELEASE_REPEAT_S)):
+            stages = ((lambda: self.backend.messages(mav, tgt, self.pipeline.neutral()),
+                       self.safety_params.neutral_hold_s),
+                      (lambda: self.backend.release(mav, tgt), RELEASE_REPEAT_S))
+            if not self.operator.engaged:   # out of command (the pilot drives): no neutral, only the release
+                stages = stages[1:]
+            for frames, hold_s in stages:
                 t_end = clock.wall() + hold_s / speedup
                 sent = 0
                 while clock.wall() < t_end or sent < 3:

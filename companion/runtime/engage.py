@@ -61,3 +61,22 @@ def manual_faults(cfg, sticks: manual.StickState, mode: ControlMode, now_s: floa
 
 def announcement(mode: ControlMode) -> str:
     return f"{mode}" + (": pilot's sticks" if mode == ControlMode.MANUAL else ": controllers from the current state")
+
+
+def ground_engaged(source: str, was: bool, rc_us: int | None, on_us: float, off_us: float,
+                   commanded: bool) -> bool:
+    """Is the companion in command by the operator's choice (the controller file's ``engage``)?
+    ``rc``: a switch with hysteresis (between ``off_us`` and ``on_us`` it stays as it was; no RC
+    value yet: out of command); ``command``: the last COMMAND_LONG; ``always``: yes.  The safety
+    machine still decides whether it may command at all (the autopilot's modes and failsafes first)."""
+    if source == "always":
+        return True
+    if source == "command":
+        return commanded
+    if rc_us is None or rc_us == 0:
+        return False
+    if rc_us >= on_us:
+        return True
+    if rc_us <= off_us:
+        return False
+    return was

@@ -39,6 +39,7 @@ NAMED_VALUES = (("surge_s", "surge_s"), ("heading_s", "hdg_s"), ("yaw_rate_s", "
 COMMANDS_TAKEN = frozenset({mavlink2.MAV_CMD_DO_REPOSITION, mavlink2.MAV_CMD_DO_CHANGE_SPEED,
                             mavlink2.MAV_CMD_DO_PAUSE_CONTINUE})
 COMPANION_COMPID = 191
+RELEASE_AFTER_DISENGAGE_S = 0.5
 FTP_OPEN_RO, FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 4, 129, 1, 10   # MAVFTP opcodes and errors
 
 
@@ -72,6 +73,11 @@ class Operator:
         self.sent_texts: list[str] = []       # what the operator was told (tests, logs)
         self.reached: list[int] = []
         self.params_out = None                 # where MAV_CMD_PREFLIGHT_STORAGE writes the controller (YAML)
+        # engage from the ground (the controller file's ``engage``): RC switch, command, or always
+        self.engaged = app.cfg.engage.source == "always"
+        self.engage_commanded = False
+        self._disengaged_at = -math.inf
+        self.servo_us: dict[int, int] = {}     # the autopilot's outputs (SERVO_OUTPUT_RAW): where a transfer starts
         app.pipeline.guide = self.guide
 
     # ----- identity towards the ground station -------------------------------------------------
@@ -121,7 +127,9 @@ class Operator:
         now = self.app.clock.now()
         for m in msgs:
             t = m.get_type()
-            if t == "MISSION_CURRENT" and m.get_srcComponent() == 1:
+            if t == "SERVO_OUTPUT_RAW" and m.get_srcComponent() == 1 and m.port == 0:
+                self.servo_us = {n: getattr(m, f"servo{n}_raw", 0) for n in range(1, 17)}
+            elif t == "MISSION_CURRENT" and m.get_srcComponent() == 1:
                 total = getattr(m, "total", 0)
                 if total and self._ap_total is not None and total != self._ap_total:
                     self._mission_changed(f"the autopilot's mission has {total} items now")
@@ -204,6 +212,13 @@ class Operator:
                 self.guide.resume()
                 self.statustext("companion: continuing the mission", mavlink2.MAV_SEVERITY_INFO)
             return mavlink2.MAV_RESULT_ACCEPTED
+        if cmd == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM and m.get_type() == "COMMAND_LONG":
+            if self.app.cfg.engage.source != "command":
+                self.statustext(f"companion: engage by command is off (controller engage.source is "
+                                f"{self.app.cfg.engage.source})")
+                return mavlink2.MAV_RESULT_DENIED
+            self.engage_commanded = m.param1 == 1
+            return mavlink2.MAV_RESULT_ACCEPTED
         if cmd == mavlink2.MAV_CMD_PREFLIGHT_STORAGE and m.param1 == 1:
             return self._write_params()
         return mavlink2.MAV_RESULT_UNSUPPORTED
@@ -273,6 +288,36 @@ class Operator:
         self.guide.goto(goto_plan(lat, lon, heading))
         self.statustext(f"companion: {how}: going to {lat:.6f},{lon:.6f} and holding there",
                         mavlink2.MAV_SEVERITY_INFO)
+
+    # ----- engage from the ground -------------------------------------------------------------
+    def gate(self, action, now: float):
+        """The safety machine's action, out of command when the operator has not engaged the
+        companion: then it releases (the pilot's radio and the autopilot drive), never more.
+        Engaging is bumpless: the loops restart from the current state and the outputs slew from
+        what the autopilot outputs now (``engage.start_transfer``), from the next tick."""
+        from companion import safety
+        from companion.runtime import engage
+        app, e = self.app, self.app.cfg.engage
+        rc = app.tel.rc.get(e.rc_channel) if e.source == "rc" else None
+        now_engaged = engage.ground_engaged(e.source, self.engaged, rc, e.rc_on_us, e.rc_off_us,
+                                            self.engage_commanded)
+        if now_engaged != self.engaged:
+            self.engaged = now_engaged
+            how = f"RC{e.rc_channel} {rc} us" if e.source == "rc" else "command"
+            if now_engaged:
+                app.pipeline.reset_controllers()
+                if app.binding is not None and all(c in self.servo_us for c in app.binding.channels):
+                    app._last_pwm = tuple(float(self.servo_us[c]) for c in app.binding.channels)
+                app._transfer = engage.start_transfer(now, app._last_pwm)
+            self.statustext(f"companion: {'engaged' if now_engaged else 'disengaged'} ({how})",
+                            mavlink2.MAV_SEVERITY_NOTICE)
+            if not now_engaged:
+                self._disengaged_at = now
+        if not self.engaged and action in (safety.COMMAND, safety.NEUTRAL, safety.RELEASE):
+            # release frames for a while after letting go (one lost frame must not leave an override
+            # held for RC_OVERRIDE_TIME), then nothing: never engaged, it never sent anything
+            return safety.RELEASE if now - self._disengaged_at < RELEASE_AFTER_DISENGAGE_S else safety.IDLE
+        return action
 
     # ----- the mission download --------------------------------------------------------------
     def _feed(self, m, now: float) -> None:

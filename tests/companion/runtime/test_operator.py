@@ -155,3 +155,57 @@ def test_live_parameters_on_the_companions_component_validated_and_written_back(
     back = load_controller(tmp_path / "live.yaml")      # the file reads back as the live gains
     assert replace(back, source="") == replace(w.app.cfg, source="")
     assert back.source.endswith("Written by the companion from the live parameters (MAV_CMD_PREFLIGHT_STORAGE).")
+
+
+def _engage_controller(tmp_path, source: str):
+    import yaml
+    from companion.config.controller import CONTROLLER_DIR
+    data = yaml.safe_load((CONTROLLER_DIR / "mu_asv_station.yaml").read_text())
+    data["engage"] = {"source": source, "rc_channel": 7}
+    path = tmp_path / f"engage_{source}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
+def test_the_rc_switch_engages_and_disengages_within_two_ticks_bumpless(tmp_path):
+    from companion.safety import Action
+    from companion.runtime.startup import STREAMS_HZ
+    rc_period_s = 1.0 / STREAMS_HZ["RC_CHANNELS"]
+    w = SimWorld(vehicle="mu_asv", controller=_engage_controller(tmp_path, "rc"), steps=WAIT,
+                 params={"RC_OVERRIDE_TIME": 1, "SIM_RC7": 1000})
+    t_on, t_off = 10.0, 30.0
+    w.at(t_on, lambda: w.ap.params.set("SIM_RC7", 1900))
+    w.at(t_off, lambda: w.ap.params.set("SIM_RC7", 1000))
+    w.run(35.0)
+    before = [r for r in w.records if r.t_s < t_on]
+    assert before and {r.action for r in before} == {Action.IDLE}      # never engaged: nothing sent
+    on = w.first(lambda r: r.action == Action.COMMAND, t_on)
+    # RC_CHANNELS comes at 10 Hz: the companion acts on the tick after the one that read the flip
+    assert on.t_s - t_on <= rc_period_s + 2 * TICK_S, on.t_s - t_on
+    off = w.first(lambda r: r.action != Action.COMMAND, t_off)
+    assert off.action == Action.RELEASE and off.t_s - t_off <= rc_period_s + 2 * TICK_S
+    # bumpless: from the autopilot's neutral outputs at most the slew (10 us) per tick
+    commanded = [r.pwm for r in w.records if on.t_s <= r.t_s < t_off]
+    steps = np.abs(np.diff(np.array([(1500.0,) * len(commanded[0])] + commanded), axis=0))
+    assert steps[: int(2.0 / TICK_S)].max() <= 10.0 + 1e-9
+    assert "companion: engaged (RC7 1900 us)" in w.app.operator.sent_texts
+    assert "companion: disengaged (RC7 1000 us)" in w.app.operator.sent_texts
+    # after the release the autopilot's outputs are the receiver's again (neutral sticks)
+    assert w.first_output(lambda o: all(v == 1500 for v in o[:2]), off.t_s) - off.t_s <= 0.1
+
+
+def test_engage_by_command_to_the_companions_component(tmp_path):
+    from companion.safety import Action
+    gcs = MemoryGcs()
+    w = SimWorld(vehicle="mu_asv", controller=_engage_controller(tmp_path, "command"), steps=WAIT,
+                 params={"RC_OVERRIDE_TIME": 1}, gcs=gcs)
+    arm = lambda on: gcs.send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0,  # noqa: E731
+                                                          on, 0, 0, 0, 0, 0, 0))
+    w.at(8.0, lambda: arm(1))
+    w.at(20.0, lambda: arm(0))
+    w.run(25.0)
+    on = w.first(lambda r: r.action == Action.COMMAND, 0.0)
+    off = w.first(lambda r: r.action != Action.COMMAND, on.t_s)
+    assert 8.0 < on.t_s <= 8.0 + 2 * TICK_S and 20.0 < off.t_s <= 20.0 + 2 * TICK_S
+    assert [(a.command, a.result) for a in gcs.of_type("COMMAND_ACK")] == \
+        [(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_RESULT_ACCEPTED)] * 2
