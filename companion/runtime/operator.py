@@ -37,7 +37,8 @@ NAMED_VALUES = (("surge_s", "surge_s"), ("heading_s", "hdg_s"), ("yaw_rate_s", "
                 ("lateral_s", "lat_s"), ("roll_rate_s", "rollrt_s"), ("along_d", "along_d"), ("lateral_d", "lat_d"),
                 ("surge_d", "surge_d"), ("heading_d", "hdg_d"), ("yaw_rate_d", "yawrate_d"))
 COMMANDS_TAKEN = frozenset({mavlink2.MAV_CMD_DO_REPOSITION, mavlink2.MAV_CMD_DO_CHANGE_SPEED,
-                            mavlink2.MAV_CMD_DO_PAUSE_CONTINUE})
+                            mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, mavlink2.MAV_CMD_DO_SET_MODE})
+ROVER_GUIDED = 15   # Rover's GUIDED: what "go to" in QGC and MAVSDK's goto_location switch to first
 COMPANION_COMPID = 191
 RELEASE_AFTER_DISENGAGE_S = 0.5
 FTP_OPEN_RO, FTP_NAK, FTP_ERR_FAIL, FTP_ERR_FILE_NOT_FOUND = 4, 129, 1, 10   # MAVFTP opcodes and errors
@@ -154,18 +155,21 @@ class Operator:
         target_comp = getattr(m, "target_component", None)
         if t in ("COMMAND_INT", "COMMAND_LONG"):
             mine = target_comp == COMPANION_COMPID
+            if m.command == mavlink2.MAV_CMD_DO_SET_MODE and not self._guided_request(m.param1, m.param2):
+                return False   # any other mode goes to the autopilot (HOLD, RTL... take the companion out)
             if mine or (target_comp in (0, 1) and m.command in COMMANDS_TAKEN and self._in_command()):
                 result = self._command(m)
                 ack = mavlink2.MAVLink_command_ack_message(m.command, result, 0, 0, m.get_srcSystem(),
                                                            m.get_srcComponent())
-                own = self._gcs_mav()
-                if own is not None:
-                    # answered from the component it was sent to: clients match the ACK on it
-                    saved = own.srcComponent
-                    own.srcComponent = COMPANION_COMPID if mine else 1
-                    self._to_gcs(ack)
-                    own.srcComponent = saved
+                # answered from the component it was sent to: clients match the ACK on it
+                self._ack_as(COMPANION_COMPID if mine else 1, ack)
                 return True
+        elif t == "SET_MODE" and self._guided_request(m.base_mode, m.custom_mode) and self._in_command():
+            # ArduPilot answers SET_MODE with a COMMAND_ACK whose command is the message id (11)
+            self._ack_as(1, mavlink2.MAVLink_command_ack_message(mavlink2.MAVLINK_MSG_ID_SET_MODE,
+                                                                 mavlink2.MAV_RESULT_ACCEPTED, 0, 0,
+                                                                 m.get_srcSystem(), m.get_srcComponent()))
+            return True
         elif t.startswith("PARAM_") and target_comp == COMPANION_COMPID:
             self._param(m)
             return True
@@ -178,6 +182,20 @@ class Operator:
                 self._goto(m.lat_int * 1e-7, m.lon_int * 1e-7, None, None, "SET_POSITION_TARGET_GLOBAL_INT")
             return True
         return False
+
+    def _ack_as(self, compid: int, ack) -> None:
+        own = self._gcs_mav()
+        if own is not None:
+            saved = own.srcComponent
+            own.srcComponent = compid
+            self._to_gcs(ack)
+            own.srcComponent = saved
+
+    def _guided_request(self, base_mode: float, custom_mode: float) -> bool:
+        """A request for the boat's GUIDED mode: while the companion is in command it is the one
+        that goes where the operator points, so it keeps the autopilot in MANUAL and answers."""
+        return (self.app.frame == "boat" and int(base_mode) & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+                and int(custom_mode) == ROVER_GUIDED)
 
     def _in_command(self) -> bool:
         from companion.safety import State
@@ -211,6 +229,10 @@ class Operator:
             else:
                 self.guide.resume()
                 self.statustext("companion: continuing the mission", mavlink2.MAV_SEVERITY_INFO)
+            return mavlink2.MAV_RESULT_ACCEPTED
+        if cmd == mavlink2.MAV_CMD_DO_SET_MODE:   # GUIDED (``_guided_request``): the companion is it
+            self.statustext("companion: GUIDED is the companion's: the autopilot stays in MANUAL",
+                            mavlink2.MAV_SEVERITY_INFO)
             return mavlink2.MAV_RESULT_ACCEPTED
         if cmd == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM and m.get_type() == "COMMAND_LONG":
             if self.app.cfg.engage.source != "command":

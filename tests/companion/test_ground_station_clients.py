@@ -26,6 +26,13 @@ M_LAT = 1 / 111320.0
 M_LON = 1 / (111320.0 * math.cos(math.radians(LAT0)))
 
 
+async def _first(gen, timeout=10.0):
+    async def take():
+        async for item in gen:
+            return item
+    return await asyncio.wait_for(take(), timeout)
+
+
 def _free_udp_port() -> int:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
@@ -209,3 +216,84 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gai
     assert "AP: companion: ALONG_S11 = 12.5 (was 14)" in out
     assert "AP: companion: ALONG_S11 100000 refused: 100000.0 is out of range; allowed 1e-06 .. 10000" in out
     assert out.index("refused") < [m.start() for m in re.finditer(r"ALONG_S11\s+12\.5", out)][-1]
+
+
+def _companion(port, gcs_port, tmp_path, *extra):
+    return subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect", f"tcp:127.0.0.1:{port}",
+                             "--vehicle", "mu_asv", "--controller", "mu_asv_station", "--arm", "--clock", "vehicle",
+                             "--speedup", str(SPEEDUP), "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+                             "--set-override-timeout", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
+
+
+def _stop(proc):
+    if proc.poll() is None:
+        proc.terminate()
+    try:
+        out, err = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    return out, err
+
+
+def test_mavsdk_goto_location_and_a_raw_do_reposition_move_the_hold_point(tmp_path):
+    """MAVSDK's ``goto_location`` through the companion's endpoint (it asks for GUIDED first, then
+    DO_REPOSITION: the companion answers both and keeps the autopilot in MANUAL), then its
+    ``set_current_speed`` and a raw COMMAND_INT DO_REPOSITION: each time the boat is inside the
+    acceptance radius within the time the distance and the speed give (plus starting, turning and
+    the slow last 8 m)."""
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.action import ActionAsync
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+    from mavsdk.plugins.telemetry import FlightMode
+    gcs_port = _free_udp_port()
+    radius_m = 3.0      # mu_asv_station's guidance.acceptance_radius_m (the default)
+
+    def budget_s(dist_m, speed_m_s):
+        # cruise at the set speed, plus 12 s: ~5 s to get up to speed and turn from rest behind the 2 s
+        # main drive, and the approach (from 8 m out at distance / 8 s: 8 ln(8/3) = 7.8 s for the last 5 m)
+        return dist_m / speed_m_s + 12.0
+
+    async def scenario():
+        cfg = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+        async with Mavsdk(cfg) as mavsdk:
+            await mavsdk.add_any_connection(f"udpout://127.0.0.1:{gcs_port}")
+            system = await mavsdk.first_autopilot(timeout_s=30.0)
+            act, tel = ActionAsync(system), TelemetryAsync(system)
+            results = []
+
+            async def arrive(n, e, speed):
+                t0, start = time.monotonic(), await _first(tel.subscribe_position())
+                d0 = math.hypot((start.latitude_deg - LAT0) / M_LAT - n, (start.longitude_deg - LON0) / M_LON - e)
+                async for pos in tel.subscribe_position():
+                    d = math.hypot((pos.latitude_deg - LAT0) / M_LAT - n, (pos.longitude_deg - LON0) / M_LON - e)
+                    if d < radius_m:
+                        return d0, (time.monotonic() - t0) * SPEEDUP
+                    if (time.monotonic() - t0) * SPEEDUP > 3 * budget_s(d0, speed):
+                        return d0, math.inf
+            await asyncio.sleep(12.0 / SPEEDUP + 6.0)    # the companion's start-up: EKF, arming, commanding
+            await act.goto_location(LAT0 + 25 * M_LAT, LON0, 0.0, float("nan"))
+            results.append(("goto_location", 1.0, *await arrive(25.0, 0.0, 1.0)))
+            assert await _first(tel.subscribe_flight_mode()) == FlightMode.MANUAL   # the autopilot stayed
+            await act.set_current_speed(1.5)
+            # a raw DO_REPOSITION (COMMAND_INT, as QGroundControl's "Go to location" sends it)
+            raw = mavutil.mavlink_connection(f"udpout:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
+            raw.mav.heartbeat_send(6, 8, 0, 0, 0)
+            raw.mav.command_int_send(1, 1, mavutil.mavlink.MAV_FRAME_GLOBAL_INT, mavutil.mavlink.MAV_CMD_DO_REPOSITION,
+                                     0, 0, -1, 1, 0, float("nan"), int(round((LAT0 + 25 * M_LAT) * 1e7)),
+                                     int(round((LON0 + 30 * M_LON) * 1e7)), 0.0)
+            ack = raw.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+            results.append(("DO_REPOSITION", 1.5, *await arrive(25.0, 30.0, 1.5)))
+            raw.close()
+            return results, ack
+    with SitlProcess("--wind", "5,30", "--waves", "0.2", "--seed", "3", vehicle="mu_asv", speedup=SPEEDUP,
+                     endpoints=("tcpin:127.0.0.1:0",), exit_after_s=300) as sitl:
+        proc = _companion(sitl.tcp_port, gcs_port, tmp_path)
+        try:
+            results, ack = asyncio.run(scenario())
+        finally:
+            out, err = _stop(proc)
+    assert ack is not None and ack.command == mavutil.mavlink.MAV_CMD_DO_REPOSITION and ack.result == 0
+    for what, speed, d0, t in results:
+        assert d0 > 20.0 and t <= budget_s(d0, speed), (what, d0, t, budget_s(d0, speed), err[-2000:])
