@@ -173,6 +173,12 @@ class Operator:
         elif t.startswith("PARAM_") and target_comp == COMPANION_COMPID:
             self._param(m)
             return True
+        elif t in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ") and target_comp == 0:
+            # to every component (QGroundControl's parameter page): the companion answers for its
+            # own, the autopilot for its own (passed on)
+            if t == "PARAM_REQUEST_LIST" or m.param_id in {s.name for s in live_params.table(self.app.cfg)}:
+                self._param(m)
+            return False
         elif t == "FILE_TRANSFER_PROTOCOL" and target_comp == COMPANION_COMPID:
             self._ftp_nak(m)
             return True

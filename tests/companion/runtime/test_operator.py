@@ -138,8 +138,13 @@ def test_live_parameters_on_the_companions_component_validated_and_written_back(
     w.at(8.0, lambda: send(gcs.mav.param_request_read_encode(1, 191, b"GUID_ACC_RAD", -1)))
     w.at(9.0, lambda: send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_PREFLIGHT_STORAGE, 0,
                                                        1, 0, 0, 0, 0, 0, 0)))
-    w.run(10.0)
-    values = gcs.of_type("PARAM_VALUE", 191)
+    w.at(9.5, lambda: send(gcs.mav.param_request_list_encode(1, 0)))    # QGC's: every component answers
+    w.run(12.0)
+    after = [m for m in gcs.received if m.get_type() == "PARAM_VALUE"]
+    ours = [v for v in after if v.get_srcComponent() == 191]
+    autopilot = [v for v in after if v.get_srcComponent() == 1]
+    assert len(ours) == 60 + 60 + 3 and autopilot and autopilot[0].param_count > 100
+    values = gcs.of_type("PARAM_VALUE", 191)[:63]
     listed = [v for v in values if v.param_id != "ALONG_S11" or v.param_value == 14.0]
     count = listed[0].param_count
     assert count == 60 and sorted(v.param_index for v in listed[:count]) == list(range(count))
