@@ -59,6 +59,9 @@ MU = ("--vehicle", "mu_asv", "--controller", "mu_asv_station")
 
 # (id, argv with {placeholders}, exit status, fragments that must all be in stderr)
 USAGE_CASES = [
+    ("autopilot mission needs station keeping", _run("--vehicle", "otter", "--controller", "otter_surge_heading",
+                                                     "--mission", "autopilot"), 2,
+     ["--mission autopilot", "otter_surge_heading is surge-heading", "station-keeping controller (e.g. mu_asv_station)"]),
     ("scheme tcpp", ["run", "--connect", "tcpp:127.0.0.1:5760", *MU], 2,
      ["unknown scheme 'tcpp:'", "tcp:HOST:PORT", "udpin:0.0.0.0:14550"]),
     ("scheme http", ["run", "--connect", "http://127.0.0.1:5760", *MU], 2, ["unknown scheme 'http:'", "serial:"]),

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-import time
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
