@@ -409,9 +409,10 @@ class Operator:
             return
         if now >= self._next_beat_s or now < self._next_beat_s - 2.0:
             self._next_beat_s = now + 1.0
+            # ACTIVE while it commands the boat, STANDBY while it lets go (not engaged, a fault, released)
+            state = mavlink2.MAV_STATE_ACTIVE if rec.action == "command" else mavlink2.MAV_STATE_STANDBY
             self._to_gcs(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
-                                                            mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
-                                                            mavlink2.MAV_STATE_ACTIVE, 3))
+                                                            mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, state, 3))
         if now >= self._next_values_s or now < self._next_values_s - 2.0:
             self._next_values_s = now + 1.0 / NAMED_VALUE_HZ
             boot_ms = int(now * 1000) & 0xFFFFFFFF

@@ -2,6 +2,7 @@
 mission downloaded and flown in wind and waves, an upload mid-mission picked up, go-to and hold
 from the map, speed changes, and what the operator sees (whole STATUSTEXT, the companion's
 heartbeat, NAMED_VALUE_FLOAT, MISSION_CURRENT / MISSION_ITEM_REACHED)."""
+import itertools
 import math
 from dataclasses import replace
 
@@ -73,6 +74,7 @@ def test_the_autopilots_mission_is_flown_in_wind_and_waves_and_reported_as_ardup
     beats = gcs.of_type("HEARTBEAT", 191)
     assert beats and {(b.type, b.autopilot, b.get_srcSystem()) for b in beats} == {
         (mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 1)}
+    assert beats[-1].system_status == mavlink2.MAV_STATE_ACTIVE
     assert 0.9 * 140 <= len(beats) <= 1.1 * 150
     values = gcs.of_type("NAMED_VALUE_FLOAT", 191)
     names = {v.name for v in values}
@@ -106,6 +108,10 @@ def test_go_to_from_the_map_then_hold_speed_and_pause_with_acks():
                                             int(round((LON0 + target_e * M_LON) * 1e7)), 0.0))
     t_click = 10.0
     w.at(t_click, reposition)
+    # MAVSDK's offboard / older goto: a position target to the autopilot, taken while in command
+    w.at(66.0, lambda: gcs.send(gcs.mav.set_position_target_global_int_encode(
+        0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_INT, 0b0000111111111000, int(round((LAT0 + 28.0 * M_LAT) * 1e7)),
+        int(round((LON0 - 10.0 * M_LON) * 1e7)), 0.0, 0, 0, 0, 0, 0, 0, 0, 0)))
     w.at(70.0, lambda: gcs.send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_DO_CHANGE_SPEED, 0,
                                                             1, 25.0, -1, 0, 0, 0, 0)))       # out of range
     w.at(71.0, lambda: gcs.send(gcs.mav.command_long_encode(1, 191, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0,
@@ -122,6 +128,13 @@ def test_go_to_from_the_map_then_hold_speed_and_pause_with_acks():
     inside = w.first(lambda r: math.hypot(r.nav.north_m - target_n, r.nav.east_m - target_e) < 3.0, t_click)
     assert inside.t_s - t_click <= budget_s, (inside.t_s - t_click, budget_s)
     assert w.records[int(65 / TICK_S)].setpoint.step_name == "go to"
+    # the position target moved the go-to point 3 m north: the next tick steers for it
+    r = w.first(lambda r: r.setpoint.surge_m_s is not None, 66.0)
+    bearing = math.atan2(-10.0 - r.nav.east_m, 28.0 - r.nav.north_m)
+    assert r.t_s - 66.0 <= 2 * TICK_S and r.setpoint.step_name == "go to"
+    assert abs(math.remainder(r.setpoint.heading_rad - bearing, math.tau)) < math.radians(1.0)
+    assert "companion: SET_POSITION_TARGET_GLOBAL_INT: going to 35.000251,139.799890 and holding there" \
+        in w.app.operator.sent_texts
     assert w.records[-1].setpoint.step_name == "hold"
     assert "companion: speed 25 m/s refused: allowed 0 .. 20 m/s" in w.app.operator.sent_texts
 
@@ -214,3 +227,8 @@ def test_engage_by_command_to_the_companions_component(tmp_path):
     assert 8.0 < on.t_s <= 8.0 + 2 * TICK_S and 20.0 < off.t_s <= 20.0 + 2 * TICK_S
     assert [(a.command, a.result) for a in gcs.of_type("COMMAND_ACK")] == \
         [(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_RESULT_ACCEPTED)] * 2
+    # the companion's heartbeat says whether it is in command
+    states = [b.system_status for b in gcs.of_type("HEARTBEAT", 191)]   # 1 Hz
+    runs = [(k, len(list(g))) for k, g in itertools.groupby(states)]
+    assert [k for k, _ in runs] == [mavlink2.MAV_STATE_STANDBY, mavlink2.MAV_STATE_ACTIVE, mavlink2.MAV_STATE_STANDBY]
+    assert 11 <= runs[1][1] <= 13          # in command from 8 s to 20 s
