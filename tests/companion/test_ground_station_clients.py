@@ -297,3 +297,56 @@ def test_mavsdk_goto_location_and_a_raw_do_reposition_move_the_hold_point(tmp_pa
     assert ack is not None and ack.command == mavutil.mavlink.MAV_CMD_DO_REPOSITION and ack.result == 0
     for what, speed, d0, t in results:
         assert d0 > 20.0 and t <= budget_s(d0, speed), (what, d0, t, budget_s(d0, speed), err[-2000:])
+
+
+def test_the_rc_switch_engages_and_disengages_the_companion_bumpless(tmp_path):
+    """Real processes: SIM_RC7 flipped on the SITL (as a pilot's switch) puts the companion
+    (``engage: {source: rc, rc_channel: 7}``) in and out of command within two ticks of the
+    RC_CHANNELS that shows it (10 Hz), outputs slewing from the autopilot's neutral (10 us/tick)."""
+    import yaml
+    from companion.config.controller import CONTROLLER_DIR
+    data = yaml.safe_load((CONTROLLER_DIR / "mu_asv_station.yaml").read_text())
+    data["engage"] = {"source": "rc", "rc_channel": 7}
+    ctrl = tmp_path / "engage_rc.yaml"
+    ctrl.write_text(yaml.safe_dump(data))
+    tick_s = 0.02
+    with SitlProcess("--param", "SIM_RC7=1000", vehicle="mu_asv", speedup=SPEEDUP, endpoints=("tcpin:127.0.0.1:0",),
+                     exit_after_s=200) as sitl:
+        proc = subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect",
+                                 f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--controller", str(ctrl),
+                                 "--arm", "--clock", "vehicle", "--speedup", str(SPEEDUP), "--set-override-timeout",
+                                 "--log", str(tmp_path / "log")],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
+        watcher = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.tcp_port}", source_system=250)
+        try:
+            watcher.wait_heartbeat(timeout=10)
+            watcher.mav.command_long_send(1, 1, 511, 0, 65, 20_000, 0, 0, 0, 0, 0)   # RC_CHANNELS at 50 Hz here
+
+            def flip(us):
+                watcher.mav.param_set_send(1, 1, b"SIM_RC7", us, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+                while True:
+                    m = watcher.recv_match(type="RC_CHANNELS", blocking=True, timeout=5)
+                    assert m is not None
+                    if m.chan7_raw == us:
+                        return m.time_boot_ms / 1000.0
+            time.sleep(20.0 / SPEEDUP + 4.0)      # start-up: EKF, arming; the switch is down: it waits
+            t_on = flip(1900)
+            time.sleep(10.0 / SPEEDUP)
+            t_off = flip(1000)
+            time.sleep(3.0 / SPEEDUP)
+        finally:
+            watcher.close()
+            out, err = _stop(proc)
+    rows = list(csv.DictReader(open(tmp_path / "log" / "latest" / "companion.csv")))
+    t = np.array([float(r["t_s"]) for r in rows])
+    driving = np.array([any(r[k] != "" for k in r if k.startswith("pwm_")) for r in rows])
+    assert not driving[t < t_on].any(), err[-2000:]          # never engaged: nothing sent
+    on = t[(t >= t_on) & driving][0]
+    off = t[(t >= t_off) & ~driving][0]
+    # the companion's RC_CHANNELS come at 10 Hz (its own stream); then the next tick
+    assert on - t_on <= 0.1 + 2 * tick_s + 0.02, on - t_on
+    assert off - t_off <= 0.1 + 2 * tick_s + 0.02, off - t_off
+    pwm_cols = [k for k in rows[0] if k.startswith("pwm_")]
+    first = [i for i in range(len(rows)) if t[i] >= on][: int(2.0 / tick_s)]
+    pwm = np.array([[1500.0] * len(pwm_cols)] + [[float(rows[i][k]) for k in pwm_cols] for i in first])
+    assert np.abs(np.diff(pwm, axis=0)).max() <= 10.0 + 1e-6   # bumpless: at most the slew per tick
