@@ -131,11 +131,12 @@ class Operator:
             if t == "SERVO_OUTPUT_RAW" and m.get_srcComponent() == 1 and m.port == 0:
                 self.servo_us = {n: getattr(m, f"servo{n}_raw", 0) for n in range(1, 17)}
             elif t == "MISSION_CURRENT" and m.get_srcComponent() == 1:
+                # a change of total from one MISSION_CURRENT to the next (to 0 too: a cleared mission);
+                # an autopilot without the field always says 0 and never triggers it
                 total = getattr(m, "total", 0)
-                if total and self._ap_total is not None and total != self._ap_total:
+                if self._ap_total is not None and total != self._ap_total:
                     self._mission_changed(f"the autopilot's mission has {total} items now")
-                if total:
-                    self._ap_total = total
+                self._ap_total = total
             elif t in ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK"):
                 if self.is_for_us(m):
                     self._feed(m, now)
@@ -153,6 +154,8 @@ class Operator:
         """A frame from the ground station; True when the companion took it (not passed on)."""
         t = m.get_type()
         target_comp = getattr(m, "target_component", None)
+        if getattr(m, "target_system", 0) not in (0, self.app.link.target_system):
+            return False   # for another vehicle on the same ground station
         if t in ("COMMAND_INT", "COMMAND_LONG"):
             mine = target_comp == COMPANION_COMPID
             if m.command == mavlink2.MAV_CMD_DO_SET_MODE and not self._guided_request(m.param1, m.param2):
@@ -313,6 +316,10 @@ class Operator:
     def _goto(self, lat: float, lon: float, speed: float | None, heading: float | None, how: str) -> None:
         if speed is not None:
             self.guide.change_speed(speed)
+        now = self.guide.override
+        if (now is not None and now.items[0].lat_deg is not None and abs(now.items[0].lat_deg - lat) < 1e-7
+                and abs(now.items[0].lon_deg - lon) < 1e-7 and now.items[0].heading_deg == heading):
+            return   # the same point again (a position target streamed at 10 Hz): keep going, say nothing
         self.guide.goto(goto_plan(lat, lon, heading))
         self.statustext(f"companion: {how}: going to {lat:.6f},{lon:.6f} and holding there",
                         mavlink2.MAV_SEVERITY_INFO)
@@ -381,7 +388,6 @@ class Operator:
 
     def _install(self, plan) -> None:
         self.guide.set_mission(plan)
-        self._ap_total = plan.total
         flown = sum(1 for i in plan.items)
         self.statustext(f"companion: mission of {plan.total} items: flying {flown}, skipping {len(plan.skipped)}",
                         mavlink2.MAV_SEVERITY_INFO)

@@ -90,11 +90,16 @@ def test_an_upload_mid_mission_is_picked_up_within_two_seconds():
     t_up = 20.0
     w.at(t_up, lambda: w.ap.mission.replace_all([_item(0, 16), _item(1, 16, 0.0, 30.0), _item(2, 16, 30.0, 30.0),
                                                  _item(3, 17, 30.0, 30.0)]))
+    t_clear = 45.0
+    w.at(t_clear, w.ap.mission.clear)        # the operator clears it: the companion holds where it is
     w.run(60.0)
+    cleared = w.first(lambda r: r.setpoint is not None and r.setpoint.step_name == "mission end: holding", t_clear)
+    assert cleared.t_s - t_clear <= 2.0 and w.app.operator.guide.mission.total == 0
+    assert math.hypot(cleared.setpoint.hold_north_m - cleared.nav.north_m,
+                      cleared.setpoint.hold_east_m - cleared.nav.east_m) < 0.01
     picked = w.first(lambda r: r.setpoint is not None and r.setpoint.step_name == "WAYPOINT #1"
                      and r.setpoint.heading_rad is not None and math.cos(r.setpoint.heading_rad) < 0.7, t_up)
     assert picked.t_s - t_up <= 2.0
-    assert w.app.operator.guide.mission.total == 3
 
 
 def test_go_to_from_the_map_then_hold_speed_and_pause_with_acks():
