@@ -23,9 +23,10 @@ import struct
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from companion import mission_protocol as mp
-from companion import statustext
+from companion import safety, statustext
 from companion.config import live_params
 from companion.mission_plan import PlanGuide, convert, current_seq, goto_plan, hold_here_plan
+from companion.runtime import engage
 
 log = logging.getLogger("companion")
 
@@ -207,8 +208,8 @@ class Operator:
                 and int(custom_mode) == ROVER_GUIDED)
 
     def _in_command(self) -> bool:
-        from companion.safety import State
-        return self.app.safety_state.state == State.ACTIVE and str(self.app.control_mode) == "AUTO"
+        return (self.app.safety_state.state == safety.State.ACTIVE and self.app.control_mode == engage.ControlMode.AUTO
+                and self.engaged)
 
     def _command(self, m) -> int:
         cmd = m.command
@@ -330,8 +331,6 @@ class Operator:
         companion: then it releases (the pilot's radio and the autopilot drive), never more.
         Engaging is bumpless: the loops restart from the current state and the outputs slew from
         what the autopilot outputs now (``engage.start_transfer``), from the next tick."""
-        from companion import safety
-        from companion.runtime import engage
         app, e = self.app, self.app.cfg.engage
         rc = app.tel.rc.get(e.rc_channel) if e.source == "rc" else None
         now_engaged = engage.ground_engaged(e.source, self.engaged, rc, e.rc_on_us, e.rc_off_us,
