@@ -49,6 +49,7 @@ NAMES = {MAV_CMD_NAV_WAYPOINT: "WAYPOINT", MAV_CMD_NAV_LOITER_UNLIM: "LOITER_UNL
 
 APPROACH_S = 8.0          # towards a point to hold: surge at most distance / 8 s (1 m/s from 8 m out) ...
 APPROACH_MIN_M_S = 0.25   # ... but not slower than this, so that it still gets there against the weather
+APPROACH_LAG_M_S = 0.3    # ... nor more than this under the boat's surge
 
 
 class Kind(NamedEnum):
@@ -203,8 +204,10 @@ def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: f
                 if math.hypot(target[0] - progress.leg_start_ned[0], target[1] - progress.leg_start_ned[1]) < 1e-6:
                     heading, cross = math.atan2(target[1] - nav.east_m, target[0] - nav.north_m), 0.0
                 speed = progress.speed_m_s or default_speed_m_s
-                if item.kind is not Kind.WAYPOINT or item.hold_s:   # it will hold there: arrive slowly
-                    speed = min(speed, max(APPROACH_MIN_M_S, dist / APPROACH_S))
+                if item.kind is not Kind.WAYPOINT or item.hold_s:   # it will hold there: arrive slowly,
+                    # but never ask to slow down faster than the boat does: the set-point stays within
+                    # APPROACH_LAG_M_S of the surge (the runaway monitor stops a boat 0.5 m/s over it)
+                    speed = min(speed, max(APPROACH_MIN_M_S, dist / APPROACH_S, nav.surge_m_s - APPROACH_LAG_M_S))
                 return (Setpoint(step_index=item.seq, step_name=name, neutral=False, surge_m_s=speed,
                                  heading_rad=heading, cross_track_m=cross), progress, tuple(events))
             events.append(Reached(item.seq, dist, item.hold_s))

@@ -264,6 +264,13 @@ def test_mavsdk_goto_location_and_a_raw_do_reposition_move_the_hold_point(tmp_pa
             results = []
 
             async def arrive(n, e, speed):
+                # bounded in wall time: a companion that stopped must fail the test, not hang it
+                try:
+                    return await asyncio.wait_for(_arrive(n, e, speed), 60.0)
+                except asyncio.TimeoutError:
+                    return math.nan, math.inf
+
+            async def _arrive(n, e, speed):
                 t0, start = time.monotonic(), await _first(tel.subscribe_position())
                 d0 = math.hypot((start.latitude_deg - LAT0) / M_LAT - n, (start.longitude_deg - LON0) / M_LON - e)
                 async for pos in tel.subscribe_position():
@@ -292,8 +299,10 @@ def test_mavsdk_goto_location_and_a_raw_do_reposition_move_the_hold_point(tmp_pa
         proc = _companion(sitl.tcp_port, gcs_port, tmp_path)
         try:
             results, ack = asyncio.run(scenario())
+            still_running = proc.poll() is None
         finally:
             out, err = _stop(proc)
+    assert still_running and "aborted" not in err, err[-2000:]   # no runaway fault on the way
     assert ack is not None and ack.command == mavutil.mavlink.MAV_CMD_DO_REPOSITION and ack.result == 0
     for what, speed, d0, t in results:
         assert d0 > 20.0 and t <= budget_s(d0, speed), (what, d0, t, budget_s(d0, speed), err[-2000:])

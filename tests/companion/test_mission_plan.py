@@ -59,3 +59,12 @@ def test_rtl_goes_home_and_slows_down_to_hold_there():
     assert abs(sp.surge_m_s - 4.0 / 8.0) < 0.01                # 4 m out: distance / 8 s
     sp, pr, ev = plan_setpoint(plan, pr, _nav(11.0, 0.0, 180.0), 2.0, 8.0, 3.0, 2.0, home)
     assert [e.seq for e in ev] == [1] and abs(sp.hold_north_m - 10.0) < 0.01 and sp.surge_m_s is None
+
+
+def test_the_approach_never_asks_the_boat_to_slow_faster_than_it_does():
+    """The runaway monitor stops a boat 0.5 m/s over its set-point for 2 s: arriving at 1.5 m/s,
+    the approach's set-point stays within 0.3 m/s under the surge."""
+    plan = convert([_it(0, 16, LAT0, LON0), _it(1, 17, LAT0 + 20 * M_LAT, LON0)])
+    fast = NavEstimate(x=(16.0, 0.0, 1.5, 0.0), heading_rad=0.0, origin=(LAT0, LON0))   # 4 m out at 1.5 m/s
+    sp, _, _ = plan_setpoint(plan, PlanProgress(), fast, 0.0, 8.0, 3.0, 1.5, None)
+    assert abs(sp.surge_m_s - 1.2) < 1e-9
