@@ -132,9 +132,11 @@ def test_mavsdk_uploads_the_companion_flies_it_and_picks_up_a_new_upload(tmp_pat
     t = np.array([float(r["t_s"]) for r in rows])
     step = [r["step"] for r in rows]
     n, e = np.array([float(r["north_m"]) for r in rows]), np.array([float(r["east_m"]) for r in rows])
-    # cross-track on the two legs flown between points (#2 north from home, #4 south-east back)
-    leg2 = np.array([s == "WAYPOINT #2" for s in step]) & (n > 5.0)
-    leg4 = np.array([s == "WAYPOINT #4" for s in step]) & (n < 20.0)
+    # cross-track on the two legs flown between points (#2 north from home, #4 south back from the
+    # loiter), once on the line: the first 10 m of a leg are its capture from wherever the last point
+    # was reached (anywhere within its 3 m acceptance radius)
+    leg2 = np.array([s == "WAYPOINT #2" for s in step]) & (n > 10.0)
+    leg4 = np.array([s == "WAYPOINT #4" for s in step]) & (n < 15.0)
     xt = np.concatenate([np.abs(e[leg2]), np.abs(e[leg4] - 25.0)])
     assert leg2.sum() > 50 and leg4.sum() > 50 and np.percentile(xt, 95) < 2.5, np.percentile(xt, 95)
     # LOITER_TIME #3: 15 s holding at (25, 25) from the tick it got there to the next leg
