@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing
+import os
+import sys
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -205,13 +206,50 @@ def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[d
                  "pwm_std": std <= 60.0}
 
 
-def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None = None) -> list[dict]:
+@dataclass
+class CampaignStats:
+    """How a run went: chunks run now, chunks and cases taken from the results store."""
+    chunks_run: int = 0
+    cases_run: int = 0
+    chunks_resumed: int = 0
+    cases_resumed: int = 0
+    engine: str = ""
+
+
+def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None = None, cluster: str | None = None,
+                 chunk: int | None = None, store: Path | None = None, progress: bool = False,
+                 stats: CampaignStats | None = None) -> list[dict]:
+    """The records of every case, in case order (vehicle, then case number), whatever runs them:
+    chunks of ``chunk`` cases on ``sitl.engine``'s engine (this process, a local Dask cluster of
+    ``workers``, or the cluster at ``cluster``).  With ``store`` (a JSON-lines file), finished
+    chunks are appended as they come and a rerun skips the cases already there."""
+    from sitl.batch_eval import auto_chunk_size, campaign_chunks
+    from sitl.engine import open_engine, run_chunks
+    from sitl.results_store import ResultsStore
+    stats = stats if stats is not None else CampaignStats()
     cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
-    workers = workers or min(2, multiprocessing.cpu_count())
-    if workers <= 1:
-        return [run_case(c) for c in cases]
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        return pool.map(run_case, cases, chunksize=4)
+    db = None
+    if store is not None:
+        db = ResultsStore(store, {"store": "sitl campaign", "vehicles": list(vehicles), "n": n, "seed": seed})
+        stats.chunks_resumed = db.chunks_read
+    todo = [c for c in cases if db is None or (c.vehicle, c.index) not in db.records]
+    stats.cases_resumed = len(cases) - len(todo)
+    w = workers or os.cpu_count() or 1
+    chunks = campaign_chunks(todo, chunk or auto_chunk_size(len(todo), w))
+    got: dict[tuple, dict] = dict(db.records) if db is not None else {}
+
+    def collect(i, records):
+        keys = chunks[i].keys()
+        if db is not None:
+            db.append(keys, records)
+        got.update(zip(map(tuple, keys), records))
+
+    with open_engine(cluster, workers=w, chunks=len(chunks)) as engine:
+        stats.engine = engine.description
+        run_chunks(engine, chunks, collect, progress=progress, done_cases=stats.cases_resumed,
+                   total_cases=len(cases), desc="sitl campaign")
+    stats.chunks_run, stats.cases_run = len(chunks), len(todo)
+    return [got[(c.vehicle, c.index)] for c in cases]
 
 
 def summary(records: list[dict]) -> dict:
@@ -269,10 +307,29 @@ def plot_pass_rate(records: list[dict], path: Path) -> Path:
     return path
 
 
-def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None, seed: int = 0) -> int:
+def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None, seed: int = 0,
+                 workers: int | None = None, cluster: str | None = None, chunk: int | None = None,
+                 bench: bool = False) -> int:
+    from sitl.results_store import StoreMismatch
+    if bench:
+        return _cmd_bench(n, vehicles, seed, workers or 2, cluster, chunk, as_json)
     t0 = time.monotonic()
-    records = run_campaign(vehicles, n, seed)
+    stats = CampaignStats()
+    store = Path(out_dir) / "results.jsonl" if out_dir else None
+    try:
+        records = run_campaign(vehicles, n, seed, workers, cluster, chunk, store, progress=sys.stderr.isatty(),
+                               stats=stats)
+    except StoreMismatch as exc:
+        print(f"sitl evaluate: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:          # e.g. no scheduler at --cluster
+        print(f"sitl evaluate: {exc} (is the cluster at {cluster or os.environ.get('DASK_SCHEDULER_ADDRESS')} "
+              f"running? start it with `dask scheduler`)", file=sys.stderr)
+        return 2
     wall = time.monotonic() - t0
+    if stats.cases_resumed:
+        print(f"resumed {stats.cases_resumed} cases ({stats.chunks_resumed} chunks) from {store}; "
+              f"ran {stats.cases_run} on {stats.engine}", file=sys.stderr)
     summ = summary(records)
     strict = json.loads(json.dumps(records, default=float).replace("Infinity", "null").replace("NaN", "null"))
     if as_json:
@@ -286,4 +343,16 @@ def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None
         p = plot_pass_rate(records, d / "pass_rate.png")
         if not as_json:
             print(f"wrote {d / 'campaign.json'}, {p}")
+    return 0
+
+
+def _cmd_bench(n: int, vehicles: list[str], seed: int, workers: int, cluster: str | None, chunk: int | None,
+               as_json: bool) -> int:
+    """The campaign's cases in this process, then on ``workers`` Dask workers: cases/s and ratio."""
+    from sitl.batch_eval import auto_chunk_size, campaign_chunks
+    from sitl.engine import bench_chunks, cluster_address
+    cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
+    rec = bench_chunks(campaign_chunks(cases, chunk or auto_chunk_size(len(cases), workers)), workers,
+                       address=cluster_address(cluster))
+    print(json.dumps(rec) if as_json else "\n".join(f"{k}: {v}" for k, v in rec.items()))
     return 0

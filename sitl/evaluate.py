@@ -332,7 +332,15 @@ def add_evaluate_parser(sub) -> None:
                    help="instead: the robustness campaign, N random cases per vehicle (sitl/campaign.py)")
     p.add_argument("--vehicles", default="mu_asv,touristant,otter,auv_2dof",
                    help="with --campaign: comma-separated vehicles")
-    p.add_argument("--out", metavar="DIR", help="with --campaign: write campaign.json and pass_rate.png here")
+    p.add_argument("--out", metavar="DIR", help="with --campaign: write campaign.json and pass_rate.png here, and "
+                   "results.jsonl as chunks finish (a rerun with the same DIR resumes from it)")
+    p.add_argument("--cluster", metavar="ADDRESS", help="with --campaign: run on the Dask scheduler at ADDRESS "
+                   "(tcp://host:8786; default: $DASK_SCHEDULER_ADDRESS, else a local cluster on this machine's cores)")
+    p.add_argument("--workers", type=int, metavar="N", help="with --campaign: local workers (1: this process only)")
+    p.add_argument("--chunk", type=int, metavar="CASES", help="with --campaign: cases per task (default: about 4 "
+                   "chunks per worker, at most 8)")
+    p.add_argument("--bench", action="store_true", help="with --campaign: cases/s in one process and on --workers "
+                   "(default 2) Dask workers, their ratio and the overhead per chunk")
     p.set_defaults(func=_cmd_evaluate)
 
 
@@ -344,7 +352,11 @@ def _cmd_evaluate(args) -> int:
         if unknown or args.campaign < 1:
             print(f"sitl evaluate: --campaign needs N >= 1 and vehicles among {', '.join(VEHICLES)}", file=sys.stderr)
             return 2
-        return cmd_campaign(args.campaign, vehicles, args.json, args.out, args.seed)
+        if (args.workers is not None and args.workers < 1) or (args.chunk is not None and args.chunk < 1):
+            print("sitl evaluate: --workers and --chunk need N >= 1", file=sys.stderr)
+            return 2
+        return cmd_campaign(args.campaign, vehicles, args.json, args.out, args.seed, args.workers, args.cluster,
+                            args.chunk, args.bench)
     runs: dict = {}
     records = evaluate(args.seed, runs)
     if args.json:
