@@ -47,6 +47,11 @@ class TuneResult:
     # the chosen set as written (6 digits) against GA1/GA2, re-evaluated on the scenario's sea
     # and on others: sea seed -> {"chosen" | paper name: objectives}
     verification: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+    seas: int = 1                  # the objectives are over this many seas (seed, seed + 1, ...)
+    quantile: float | None = None  # of the seas' objectives; None: their mean
+    # the whole front and GA1/GA2 on seas not tuned on, aggregated the same way:
+    # {"seas": [...], "front": (n_front, 3), "paper": {name: (3,)}, "dominating": {name: [front index]}}
+    held_out: dict = field(default_factory=dict)
 
     def dominated_seas(self, paper_name: str) -> list[int]:
         return [sea for sea, v in self.verification.items() if dominates(v["chosen"], v[paper_name])]
@@ -60,10 +65,29 @@ def _objective_matrix(res) -> np.ndarray:
     return np.column_stack([res.objectives[k] for k in OBJECTIVES])
 
 
-def evaluate_paper_sets(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario) -> dict[str, np.ndarray]:
+def evaluate_paper_sets(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario,
+                        evaluate=None) -> dict[str, np.ndarray]:
     sets = [load_controller(n).station.seed002 for n in PAPER_SETS]
-    f = _objective_matrix(run_dps_batch(plant, model, gains_array(sets), scenario))
+    if evaluate is None:
+        f = _objective_matrix(run_dps_batch(plant, model, gains_array(sets), scenario))
+    else:
+        f = evaluate(gains_array(sets))
     return {name: f[i] for i, name in enumerate(PAPER_SETS)}
+
+
+def sea_evaluator(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario, seeds: list[int],
+                  quantile: float | None = None, engine=None, chunk: int | None = None):
+    """gains {name: (N,)} -> (N, 3): the objectives on each sea of ``seeds`` (one vectorised
+    batch per sea and slice of ``chunk`` candidates: a task of ``sitl.batch_eval``), their mean
+    or ``quantile`` over the seas.  The same bits on any engine and any chunking."""
+    from sitl.batch_eval import aggregate, assemble, dps_chunks
+    from sitl.engine import InProcess, run_chunks
+    eng = engine or InProcess()
+
+    def evaluate(gains):
+        chunks, where = dps_chunks(plant, model, gains, scenario, seeds, chunk)
+        return aggregate(assemble(run_chunks(eng, chunks), where, len(seeds), len(gains["k1"])), quantile)
+    return evaluate
 
 
 def choose(front: np.ndarray, paper: dict[str, np.ndarray]) -> tuple[int, dict[str, list[int]]]:
@@ -77,8 +101,13 @@ def choose(front: np.ndarray, paper: dict[str, np.ndarray]) -> tuple[int, dict[s
 
 
 def tune(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsScenario(), population: int = 200,
-         generations: int = 20, seed: int = 1, progress: bool = True, evaluate=None) -> TuneResult:
-    """``evaluate`` (default: the DPS batch) maps gains {name: (N,)} to an (N, 3) objective matrix."""
+         generations: int = 20, seed: int = 1, progress: bool = True, evaluate=None, seas: int = 1,
+         quantile: float | None = None, engine=None, chunk: int | None = None, held_out_seas: int = 3) -> TuneResult:
+    """``evaluate`` (default: the DPS batch) maps gains {name: (N,)} to an (N, 3) objective matrix.
+    The default optimises each objective's mean (or ``quantile``) over ``seas`` seas, seeds
+    scenario.seed ... + seas - 1, on ``engine`` (``sitl.engine``; default this process), and
+    re-checks the front, the chosen set and GA1/GA2 on ``held_out_seas`` seas after those."""
+    from sitl.batch_eval import sea_seeds
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.callback import Callback
     from pymoo.core.problem import Problem
@@ -87,8 +116,7 @@ def tune(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsSc
 
     compare_paper = evaluate is None
     if evaluate is None:
-        def evaluate(gains):
-            return _objective_matrix(run_dps_batch(plant, model, gains, scenario))
+        evaluate = sea_evaluator(plant, model, scenario, sea_seeds(scenario, seas), quantile, engine, chunk)
     xl = np.array([LOG10_BOUNDS[k][0] for k in GAIN_NAMES])
     xu = np.array([LOG10_BOUNDS[k][1] for k in GAIN_NAMES])
     timings: list[float] = []
@@ -120,25 +148,43 @@ def tune(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsSc
     # 6 significant digits: what the YAML holds, so the file reproduces the numbers quoted
     gains = [Seed002Dps(**{k: float(f"{10.0 ** x[i, j]:.6g}") for j, k in enumerate(GAIN_NAMES)})
              for i in range(len(x))]
-    paper = evaluate_paper_sets(plant, model, scenario) if compare_paper else {}
+    paper = evaluate_paper_sets(plant, model, scenario, evaluate) if compare_paper else {}
     chosen, dominated = choose(front, paper)
-    result = TuneResult(gains, front, paper, chosen, dominated, generations, statistics.median(timings))
+    result = TuneResult(gains, front, paper, chosen, dominated, generations, statistics.median(timings),
+                        seas=seas, quantile=quantile)
     if compare_paper:
-        result.verification = verify(plant, model, gains[chosen], scenario)
+        result.verification = verify(plant, model, gains[chosen], scenario, held_out_seas, seas, engine)
+        result.held_out = recheck_front(plant, model, gains, scenario, sea_seeds(scenario, held_out_seas, seas),
+                                        quantile, engine)
     return result
 
 
 def verify(plant: Vehicle, model: IdentifiedVehicle, chosen: Seed002Dps, scenario: DpsScenario,
-           extra_seas: int = 3) -> dict[int, dict[str, np.ndarray]]:
+           extra_seas: int = 3, seas: int = 1, engine=None) -> dict[int, dict[str, np.ndarray]]:
     """The heading objective moves by several % for gain changes of 1e-6 (the bow thruster's
     dead band and bang-bang phases make the closed loop sensitive), so a front member can be
-    lucky on one sea: re-evaluate the chosen set and GA1/GA2 on the scenario's sea and others."""
+    lucky on one sea: re-evaluate the chosen set and GA1/GA2 on each sea tuned on and on
+    ``extra_seas`` others."""
+    from sitl.batch_eval import dps_chunks
+    from sitl.engine import InProcess, run_chunks
     sets = [chosen] + [load_controller(n).station.seed002 for n in PAPER_SETS]
-    out = {}
-    for sea in range(scenario.seed, scenario.seed + 1 + extra_seas):
-        f = _objective_matrix(run_dps_batch(plant, model, gains_array(sets), replace(scenario, seed=sea)))
-        out[sea] = {"chosen": f[0], **{n: f[i + 1] for i, n in enumerate(PAPER_SETS)}}
-    return out
+    seeds = list(range(scenario.seed, scenario.seed + seas + extra_seas))
+    chunks, _ = dps_chunks(plant, model, gains_array(sets), scenario, seeds)
+    fs = run_chunks(engine or InProcess(), chunks)
+    return {sea: {"chosen": f[0], **{n: f[i + 1] for i, n in enumerate(PAPER_SETS)}} for sea, f in zip(seeds, fs)}
+
+
+def recheck_front(plant: Vehicle, model: IdentifiedVehicle, front: list[Seed002Dps], scenario: DpsScenario,
+                  seeds: list[int], quantile: float | None = None, engine=None) -> dict:
+    """The whole front (as written, 6 digits) and GA1/GA2 on seas the search never saw, with
+    the same statistic over them: which members still dominate a paper set."""
+    if not seeds:
+        return {}
+    sets = front + [load_controller(n).station.seed002 for n in PAPER_SETS]
+    f = sea_evaluator(plant, model, scenario, seeds, quantile, engine)(gains_array(sets))
+    paper = {n: f[len(front) + i] for i, n in enumerate(PAPER_SETS)}
+    return {"seas": list(seeds), "front": f[:len(front)], "paper": paper,
+            "dominating": {n: [i for i in range(len(front)) if dominates(f[i], p)] for n, p in paper.items()}}
 
 
 def improvement_pct(better: np.ndarray, worse: np.ndarray) -> list[float]:
@@ -238,6 +284,18 @@ def bench(plant: Vehicle, model: IdentifiedVehicle, scenario: DpsScenario = DpsS
             "simulated_s": scenario.duration_s, "control_hz": scenario.rate_hz, "repeats": repeats}
 
 
+def _held_out_json(result: TuneResult) -> dict:
+    h = result.held_out
+    if not h:
+        return {}
+    chosen = h["front"][result.chosen]
+    return {"seas": h["seas"], "statistic": "mean" if result.quantile is None else f"quantile {result.quantile:g}",
+            "chosen": dict(zip(OBJECTIVES, map(float, chosen))),
+            "paper": {k: dict(zip(OBJECTIVES, map(float, v))) for k, v in h["paper"].items()},
+            "chosen_dominates": {k: dominates(chosen, v) for k, v in h["paper"].items()},
+            "front_members_dominating": {k: len(v) for k, v in h["dominating"].items()}}
+
+
 def add_tune_parser(sub) -> None:
     p = sub.add_parser("tune", help="NSGA-II search of seed 002's DPS gains on the simulated mu_asv")
     p.add_argument("--population", type=int, default=200)
@@ -246,6 +304,15 @@ def add_tune_parser(sub) -> None:
     p.add_argument("--out", default="out/tune", help="directory for the front (CSV, PNG) and the chosen YAML")
     p.add_argument("--bench", action="store_true", help="time one generation instead of tuning")
     p.add_argument("--json", action="store_true", help="print the result (or the bench) as JSON")
+    p.add_argument("--seas", type=int, default=1, help="optimise over N seas (seeds: the scenario's and the next "
+                   "N-1); the front is re-checked on 3 seas after those")
+    p.add_argument("--quantile", type=float, metavar="Q", help="with --seas: optimise the Q quantile (0-1) of each "
+                   "objective over the seas instead of the mean")
+    p.add_argument("--cluster", metavar="ADDRESS", help="run the batches on the Dask scheduler at ADDRESS (default: "
+                   "$DASK_SCHEDULER_ADDRESS, else a local cluster when there are several seas, else this process)")
+    p.add_argument("--workers", type=int, metavar="N", help="local workers (1: this process only)")
+    p.add_argument("--chunk", type=int, metavar="CANDIDATES", help="candidates per vectorised batch (default: the "
+                   "whole population: a batch of 100 costs what one of 200 does, so split the seas, not the candidates)")
     p.set_defaults(func=_cmd_tune)
 
 
@@ -262,8 +329,23 @@ def _cmd_tune(args) -> int:
     if args.population < 4 or args.generations < 1:
         print("sitl tune: --population >= 4 and --generations >= 1", file=sys.stderr)
         return 2
+    if args.seas < 1 or (args.quantile is not None and not 0.0 <= args.quantile <= 1.0):
+        print("sitl tune: --seas >= 1 and --quantile between 0 and 1 (0.9: the 90th-percentile sea)", file=sys.stderr)
+        return 2
+    if (args.workers is not None and args.workers < 1) or (args.chunk is not None and args.chunk < 1):
+        print("sitl tune: --workers and --chunk need N >= 1", file=sys.stderr)
+        return 2
+    from sitl.engine import open_engine
     scenario = DpsScenario()
-    result = tune(plant, model, scenario, args.population, args.generations, args.seed, progress=sys.stderr.isatty())
+    per_sea = -(-args.population // (args.chunk or args.population))
+    try:
+        with open_engine(args.cluster, args.workers, chunks=args.seas * per_sea) as engine:
+            result = tune(plant, model, scenario, args.population, args.generations, args.seed,
+                          progress=sys.stderr.isatty(), seas=args.seas, quantile=args.quantile, engine=engine,
+                          chunk=args.chunk)
+    except OSError as exc:
+        print(f"sitl tune: {exc} (is the cluster running? start it with `dask scheduler`)", file=sys.stderr)
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "mu_asv_tuned.yaml").write_text(controller_yaml(result, scenario, args.seed, args.population))
@@ -280,7 +362,9 @@ def _cmd_tune(args) -> int:
                "verification": verification,
                "chosen_dominates_on_seas": {k: result.dominated_seas(k) for k in result.paper},
                "front_members_dominating": {k: len(v) for k, v in result.dominated.items()},
-               "yaml": str(out / "mu_asv_tuned.yaml")}
+               "yaml": str(out / "mu_asv_tuned.yaml"),
+               "seas": result.seas, "statistic": "mean" if result.quantile is None else f"quantile {result.quantile:g}",
+               "held_out": _held_out_json(result)}
     if args.json:
         print(json.dumps(summary, indent=1))
     else:
@@ -291,5 +375,10 @@ def _cmd_tune(args) -> int:
             print(f"  sea {sea}: " + " | ".join(" ".join(f"{x:.3g}" for x in v) for v in objs.values()))
         print(f"chosen dominates GA1 on seas {result.dominated_seas('mu_asv_ga1')}, "
               f"GA2 on seas {result.dominated_seas('mu_asv_ga2')}")
+        h = _held_out_json(result)
+        if h:
+            print(f"held-out seas {h['seas']} ({h['statistic']} over them): chosen {h['chosen']}; front members still "
+                  f"dominating GA1 {h['front_members_dominating']['mu_asv_ga1']} of {len(result.gains)}, "
+                  f"GA2 {h['front_members_dominating']['mu_asv_ga2']}")
         print(f"wrote {out / 'mu_asv_tuned.yaml'}, {out / 'front.csv'}, {out / 'front.png'}")
     return 0
