@@ -84,7 +84,7 @@ class DaskEngine:
             self.description = f"dask cluster {address}"
         else:
             self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                        processes=True, host="127.0.0.1", dashboard_address=None,
+                                        processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
                                         silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
             self.description = f"dask local cluster, {workers or os.cpu_count()} workers"
