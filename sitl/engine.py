@@ -172,20 +172,24 @@ def bench_chunks(chunks: Sequence[Chunk], workers: int = 2, address: str | None 
     cluster at ``address``): cases/s each, their ratio, cluster start-up and per-chunk overhead.
     The workers are warmed (imports, file caches) by one chunk each before timing."""
     cases = sum(c.cases for c in chunks)
-    t0 = time.perf_counter()
+    load = os.getloadavg()[0]          # the machine may be shared: what else was running
+    t0, c0 = time.perf_counter(), time.process_time()
     ref = [c.run() for c in chunks]
-    one_s = time.perf_counter() - t0
+    one_s, one_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     t0 = time.perf_counter()
     engine = DaskEngine(address=address, workers=workers)
     try:
         start_s = time.perf_counter() - t0
         n = engine.workers
         list(engine.map_chunks([chunks[0]] * n))             # warm-up, not timed
+        cpu0 = engine.client.run(time.process_time)
         t0 = time.perf_counter()
         got = [None] * len(chunks)
         for i, r in engine.map_chunks(chunks):
             got[i] = r
         many_s = time.perf_counter() - t0
+        cpu1 = engine.client.run(time.process_time)
+        workers_cpu_s = sum(cpu1[w] - cpu0.get(w, 0.0) for w in cpu1)
         overhead_s = engine.chunk_overhead_s(chunks[0])
     finally:
         engine.close()
@@ -193,7 +197,11 @@ def bench_chunks(chunks: Sequence[Chunk], workers: int = 2, address: str | None 
             "one_process_cases_per_s": round(cases / one_s, 3),
             "workers_cases_per_s": round(cases / many_s, 3),
             "ratio": round(one_s / many_s, 3),
+            # CPU seconds the cases took, and the cores the workers got: on a shared machine a
+            # ratio under the worker count is other processes' load when these stay near 1 and n
+            "one_process_cpu_s": round(one_cpu_s, 2), "workers_cpu_s": round(workers_cpu_s, 2),
+            "workers_cores_used": round(workers_cpu_s / many_s, 2),
             "cluster_start_s": round(start_s, 2),
             "overhead_per_chunk_ms": round(1e3 * overhead_s, 2),
             "same_results": repr(ref) == repr(got),
-            "cores": os.cpu_count()}
+            "cores": os.cpu_count(), "load_avg_1min_before": round(load, 2)}

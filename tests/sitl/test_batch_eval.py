@@ -114,3 +114,13 @@ def test_multi_sea_tune_rechecks_the_front_on_unseen_seas(vehicles):
     assert np.array_equal(r.held_out["paper"]["mu_asv_ga1"],
                           np.mean([r.verification[s]["mu_asv_ga1"] for s in (3, 4)], axis=0))
     assert set(r.held_out["dominating"]) == {"mu_asv_ga1", "mu_asv_ga2"}
+
+
+def test_progress_bar_counts_cases_of_the_whole_run_with_rate_and_eta(vehicles, capsys):
+    plant, model = vehicles
+    chunks, where = dps_chunks(plant, model, _candidates(6), DpsScenario(duration_s=1.0), [1, 2], 3)
+    run_chunks(InProcess(), chunks, progress=True, done_cases=12, total_cases=24, desc="sitl campaign")
+    err = capsys.readouterr().err
+    final = err.replace("\r", "\n").strip().splitlines()[-1]
+    assert final.startswith("sitl campaign: 100%") and "24/24" in final and "case/s" in final
+    assert "12/24" in err.replace("\r", "\n")          # a resumed run starts at the cases already done
