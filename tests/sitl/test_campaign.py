@@ -51,6 +51,12 @@ def test_same_records_on_one_or_two_workers_and_strict_json(tmp_path, capsys):
     assert doc["summary"]["otter"]["cases"] == 2 and len(doc["records"]) == 2
     assert (tmp_path / "pass_rate.png").stat().st_size > 5_000
     assert json.loads((tmp_path / "campaign.json").read_text())["summary"] == doc["summary"]
+    # the results store beside it: a header and every case once, the records the JSON printed
+    lines = [json.loads(x) for x in (tmp_path / "results.jsonl").read_text().splitlines()]
+    assert lines[0] == {"store": "sitl campaign", "vehicles": ["otter"], "n": 2, "seed": 1}
+    stored = {tuple(k): r for doc_ in lines[1:] for k, r in zip(doc_["keys"], doc_["records"])}
+    assert sorted(stored) == [("otter", 0), ("otter", 1)]
+    assert [stored[("otter", i)]["passed"] for i in (0, 1)] == [r["passed"] for r in doc["records"]]
 
 
 def test_campaign_refuses_an_unknown_vehicle(capsys):

@@ -99,3 +99,13 @@ def test_finds_the_known_best_heading_gain_on_the_vessel(vehicles):
     i = int(np.argmin(r.objectives[:, 0]))
     assert r.objectives[i, 0] <= best_h * 1.02
     assert r.gains[i].s21_per_s == pytest.approx(best_s21, rel=0.25)
+
+
+@pytest.mark.parametrize("argv, needle", [(["--seas", "0"], "--seas >= 1"), (["--seas", "2", "--quantile", "1.5"],
+                                                                             "--quantile between 0 and 1"),
+                                          (["--workers", "0"], "--workers and --chunk need N >= 1")])
+def test_tune_refuses_bad_sea_and_engine_options_in_one_line(argv, needle, capsys):
+    from sitl.cli import main
+    assert main(["tune", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
