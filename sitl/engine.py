@@ -80,7 +80,7 @@ class DaskEngine:
         from distributed import Client, LocalCluster
         self.cluster = None
         if address:
-            self.client = Client(address, timeout="20s")
+            self.client = Client(address, timeout="10s")
             self.description = f"dask cluster {address}"
         else:
             self.cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
