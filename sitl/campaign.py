@@ -40,6 +40,7 @@ from sitl.closed_loop import LinkImpairment, SensorNoise, run_closed_loop
 from sitl.environment import EnvironmentConfig
 
 WAVE_MEAN_S = 3.0
+SMALL_RUN_CASES = 8          # fewer, by default: this process (sitl evaluate --campaign --bench: cluster_start_s)
 STATION_S, STATION_SETTLE_S = 120.0, 60.0   # as the demo: the 13.6 s drive needs a minute to settle a hold
 
 
@@ -224,7 +225,7 @@ def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None
     ``workers``, or the cluster at ``cluster``).  With ``store`` (a JSON-lines file), finished
     chunks are appended as they come and a rerun skips the cases already there."""
     from sitl.batch_eval import auto_chunk_size, campaign_chunks
-    from sitl.engine import open_engine, run_chunks
+    from sitl.engine import cluster_address, open_engine, run_chunks
     from sitl.results_store import ResultsStore
     stats = stats if stats is not None else CampaignStats()
     cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
@@ -235,6 +236,8 @@ def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None
     todo = [c for c in cases if db is None or (c.vehicle, c.index) not in db.records]
     stats.cases_resumed = len(cases) - len(todo)
     w = workers or os.cpu_count() or 1
+    if workers is None and not cluster_address(cluster) and len(todo) < SMALL_RUN_CASES:
+        w = 1       # a local cluster's 1-1.5 s start-up is more than a few cases take in this process
     chunks = campaign_chunks(todo, chunk or auto_chunk_size(len(todo), w))
     got: dict[tuple, dict] = dict(db.records) if db is not None else {}
 
