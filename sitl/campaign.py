@@ -325,6 +325,10 @@ def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None
     except StoreMismatch as exc:
         print(f"sitl evaluate: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("sitl evaluate: interrupted" + (f"; the finished chunks are in {store}: rerun with the same --out to "
+                                              "resume" if store else ""), file=sys.stderr)
+        return 130
     except OSError as exc:          # e.g. no scheduler at --cluster
         print(f"sitl evaluate: {exc} (is the cluster at {cluster or os.environ.get('DASK_SCHEDULER_ADDRESS')} "
               f"running? start it with `dask scheduler`)", file=sys.stderr)

@@ -312,7 +312,8 @@ def add_tune_parser(sub) -> None:
                    "$DASK_SCHEDULER_ADDRESS, else a local cluster when there are several seas, else this process)")
     p.add_argument("--workers", type=int, metavar="N", help="local workers (1: this process only)")
     p.add_argument("--chunk", type=int, metavar="CANDIDATES", help="candidates per vectorised batch (default: the "
-                   "whole population: a batch of 100 costs what one of 200 does, so split the seas, not the candidates)")
+                   "whole population: a batch of 100 costs what one of 200 does, so split the seas, not the "
+                   "candidates)")
     p.set_defaults(func=_cmd_tune)
 
 
