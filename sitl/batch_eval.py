@@ -107,10 +107,15 @@ def dps_chunks(plant: Vehicle, model: IdentifiedVehicle, gains: dict, scenario: 
     return chunks, where
 
 
-def assemble(results: Sequence[np.ndarray], where: Sequence[tuple[int, slice]], seas: int, n: int) -> np.ndarray:
+LOST_OBJECTIVE = 1e6     # as run_dps_batch's diverged candidates: dominated by everything
+
+
+def assemble(results: Sequence, where: Sequence[tuple[int, slice]], seas: int, n: int) -> np.ndarray:
+    """(seas, n, objectives) from the chunks' matrices; a chunk the engine lost (not an array)
+    scores its candidates LOST_OBJECTIVE, as diverged ones."""
     out = np.empty((seas, n, len(OBJECTIVES)))
     for r, (j, s) in zip(results, where):
-        out[j, s] = r
+        out[j, s] = r if isinstance(r, np.ndarray) else LOST_OBJECTIVE
     return out
 
 

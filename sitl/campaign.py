@@ -225,7 +225,7 @@ def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None
     ``workers``, or the cluster at ``cluster``).  With ``store`` (a JSON-lines file), finished
     chunks are appended as they come and a rerun skips the cases already there."""
     from sitl.batch_eval import auto_chunk_size, campaign_chunks
-    from sitl.engine import cluster_address, open_engine, run_chunks
+    from sitl.engine import ChunkLost, cluster_address, open_engine, run_chunks
     from sitl.results_store import ResultsStore
     stats = stats if stats is not None else CampaignStats()
     cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
@@ -243,6 +243,9 @@ def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None
 
     def collect(i, records):
         keys = chunks[i].keys()
+        if isinstance(records, ChunkLost):      # e.g. it killed its workers: each case fails, the run goes on
+            records = [json.loads(json.dumps({"case": asdict(c), "passed": False, "diverged": records.reason}))
+                       for c in chunks[i].cases_]
         if db is not None:
             db.append(keys, records)
         got.update(zip(map(tuple, keys), records))

@@ -40,6 +40,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Protocol
 
 ENV_ADDRESS = "DASK_SCHEDULER_ADDRESS"     # dask's own: dask.config "scheduler-address"
@@ -49,6 +50,13 @@ class Chunk(Protocol):
     cases: int                             # how many cases the chunk is, for progress
 
     def run(self): ...
+
+
+@dataclass(frozen=True)
+class ChunkLost:
+    """A chunk the engine gave up on (it took ``allowed-failures`` workers down with it, or
+    raised outside its cases): its cases are failed results, not the end of the run."""
+    reason: str
 
 
 def _run(chunk):
@@ -104,8 +112,11 @@ class DaskEngine:
                                   pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures):
-            result = fut.result()
             i = index[fut.key]
+            try:
+                result = fut.result()
+            except Exception as exc:        # noqa: BLE001 - KilledWorker, or whatever the task raised
+                result = ChunkLost(f"{type(exc).__name__}: {exc}")
             fut.release()          # gathered: a worker lost later does not recompute it
             yield i, result
 

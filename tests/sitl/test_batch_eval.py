@@ -124,3 +124,11 @@ def test_progress_bar_counts_cases_of_the_whole_run_with_rate_and_eta(vehicles, 
     final = err.replace("\r", "\n").strip().splitlines()[-1]
     assert final.startswith("sitl campaign: 100%") and "24/24" in final and "case/s" in final
     assert "12/24" in err.replace("\r", "\n")          # a resumed run starts at the cases already done
+
+
+def test_a_lost_tuner_chunk_scores_its_candidates_as_diverged():
+    from sitl.batch_eval import LOST_OBJECTIVE
+    from sitl.engine import ChunkLost
+    ok = np.arange(6.0).reshape(2, 3)
+    got = assemble([ok, ChunkLost("KilledWorker: ...")], [(0, slice(0, 2)), (0, slice(2, 4))], 1, 4)
+    assert np.array_equal(got[0, :2], ok) and np.all(got[0, 2:] == LOST_OBJECTIVE)

@@ -126,3 +126,35 @@ def test_tuner_batches_on_the_cluster_equal_one_process(cluster):
         q = sea_evaluator(plant, model, sc, [1, 2, 3], quantile=0.5, engine=engine)(gains)
     assert np.array_equal(q, np.median(np.array([sea_evaluator(plant, model, sc, [s])(gains) for s in (1, 2, 3)]),
                                        axis=0))
+
+
+class _KillsItsWorker:
+    """A real task that SIGKILLs the process running it, every time: what a case that crashes
+    the interpreter (a segfault in a C extension, the OOM killer) does to a worker."""
+    cases = 1
+
+    def __init__(self, case):
+        self.cases_ = (case,)
+
+    def keys(self):
+        return [[self.cases_[0].vehicle, self.cases_[0].index]]
+
+    def run(self):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_a_chunk_that_keeps_killing_workers_is_recorded_and_the_rest_runs(cluster, reference):
+    lc, client = cluster
+    from sitl.batch_eval import campaign_chunks
+    from sitl.campaign import draw_cases
+    from sitl.engine import ChunkLost
+    cases = draw_cases("otter", 3, SEED)
+    chunks = campaign_chunks(cases[:2], 1) + [_KillsItsWorker(cases[2])]
+    engine = DaskEngine(address=lc.scheduler_address)
+    try:
+        got = run_chunks(engine, chunks)
+    finally:
+        engine.close()
+    assert [r for rs in got[:2] for r in rs] == reference[:2]
+    assert isinstance(got[2], ChunkLost) and "KilledWorker" in got[2].reason
+    client.wait_for_workers(2, timeout=60)
