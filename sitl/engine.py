@@ -26,9 +26,11 @@ Why Dask distributed, not Ray (checked on this machine, December 2026):
 - a lost driver is not the engine's business: ``sitl.results_store`` appends every finished
   chunk to a JSON-lines file; a rerun with the same ``--out`` skips those chunks.
 
-Measured (``sitl evaluate --campaign N --bench``; README): a local cluster costs ~2-4 s to
-start and a few ms per chunk, so the default is the plain process when there is at most one
-chunk or one core, and a local cluster of one single-threaded worker per core otherwise.
+Measured (``sitl evaluate --campaign N --bench``; README): a local cluster of 2 costs 0.9-1.5 s
+to start and ~11 ms per chunk (a campaign case is 0.3-1 s, a tuner batch 2-2.5 s), so the
+default is the plain process when there is at most one chunk or one core (and, for the
+campaign, under 8 cases; for the tuner, one sea), else a local cluster of one single-threaded
+worker per core.
 """
 from __future__ import annotations
 
