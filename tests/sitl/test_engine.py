@@ -158,3 +158,14 @@ def test_a_chunk_that_keeps_killing_workers_is_recorded_and_the_rest_runs(cluste
     assert [r for rs in got[:2] for r in rs] == reference[:2]
     assert isinstance(got[2], ChunkLost) and "KilledWorker" in got[2].reason
     client.wait_for_workers(2, timeout=60)
+
+
+def test_bench_prints_both_rates_their_ratio_and_the_chunk_overhead(capsys):
+    from sitl.cli import main
+    assert main(["evaluate", "--campaign", "4", "--vehicles", "otter", "--bench", "--json", "--chunk", "2"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["cases"] == 4 and rec["chunks"] == 2 and rec["workers"] == 2 and rec["same_results"] is True
+    assert rec["one_process_cases_per_s"] > 0 and rec["workers_cases_per_s"] > 0
+    assert rec["ratio"] == pytest.approx(rec["workers_cases_per_s"] / rec["one_process_cases_per_s"], rel=0.01)
+    assert 0.0 < rec["overhead_per_chunk_ms"] < 1000.0 and rec["cluster_start_s"] > 0.0
+    assert 0.0 < rec["workers_cores_used"] <= 2.05
