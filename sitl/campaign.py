@@ -207,6 +207,21 @@ def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[d
                  "pwm_std": std <= 60.0}
 
 
+def inputs_digest(vehicles: list[str]) -> str:
+    """SHA-256 (16 hex digits) of the vehicle and controller files the cases load: a results
+    store written before one of them changed is another run's, not one to resume."""
+    import hashlib
+
+    from companion.config.controller import CONTROLLER_DIR
+    from companion.config.schema import resolve_param_file
+    from companion.config.vehicle import vehicle_path
+    h = hashlib.sha256()
+    for v in vehicles:
+        for p in (vehicle_path(v), resolve_param_file(VEHICLES[v].controller, CONTROLLER_DIR)):
+            h.update(Path(p).read_bytes())
+    return h.hexdigest()[:16]
+
+
 @dataclass
 class CampaignStats:
     """How a run went: chunks run now, chunks and cases taken from the results store."""
@@ -231,7 +246,8 @@ def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None
     cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
     db = None
     if store is not None:
-        db = ResultsStore(store, {"store": "sitl campaign", "vehicles": list(vehicles), "n": n, "seed": seed})
+        db = ResultsStore(store, {"store": "sitl campaign", "vehicles": list(vehicles), "n": n, "seed": seed,
+                                  "inputs": inputs_digest(vehicles)})
         stats.chunks_resumed = db.chunks_read
     todo = [c for c in cases if db is None or (c.vehicle, c.index) not in db.records]
     stats.cases_resumed = len(cases) - len(todo)

@@ -9,7 +9,7 @@ import pytest
 from companion.config.identified import load_identified
 from companion.config.vehicle import load_vehicle, vehicle_path
 from sitl.batch_eval import CampaignChunk, aggregate, assemble, auto_chunk_size, chunk_slices, dps_chunks
-from sitl.campaign import CampaignStats, draw_cases, run_campaign
+from sitl.campaign import CampaignStats, draw_cases, inputs_digest, run_campaign
 from sitl.cli import main
 from sitl.dps_batch import DpsScenario, OBJECTIVES, run_dps_batch
 from sitl.engine import InProcess, run_chunks
@@ -56,6 +56,12 @@ def test_store_resumes_drops_a_partial_line_and_refuses_another_run(tmp_path):
     assert len(path.read_text().splitlines()) == 4 and path.read_text().endswith("\n")
     with pytest.raises(StoreMismatch, match="another run"):
         ResultsStore(path, {"store": "sitl campaign", "vehicles": ["otter"], "n": 4, "seed": 5})
+    # the same campaign after its vehicle or controller file changed is another run too
+    header = json.loads(lines[0])
+    assert header["inputs"] == inputs_digest(["otter"]) != inputs_digest(["mu_asv"])
+    path.write_text(json.dumps({**header, "inputs": "0" * 16}) + "\n" + "".join(lines[1:]))
+    with pytest.raises(StoreMismatch, match="inputs 0000000000000000"):
+        run_campaign(["otter"], 3, seed=5, workers=1, store=path)
 
 
 def test_cli_refuses_another_campaigns_folder_in_one_line(tmp_path, capsys):

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from companion.config.vehicle import load_vehicle
-from sitl.campaign import draw_cases, mismatched_plant, run_campaign, run_case, summary
+from sitl.campaign import draw_cases, inputs_digest, mismatched_plant, run_campaign, run_case, summary
 from sitl.cli import main
 
 
@@ -53,7 +53,8 @@ def test_same_records_on_one_or_two_workers_and_strict_json(tmp_path, capsys):
     assert json.loads((tmp_path / "campaign.json").read_text())["summary"] == doc["summary"]
     # the results store beside it: a header and every case once, the records the JSON printed
     lines = [json.loads(x) for x in (tmp_path / "results.jsonl").read_text().splitlines()]
-    assert lines[0] == {"store": "sitl campaign", "vehicles": ["otter"], "n": 2, "seed": 1}
+    assert lines[0] == {"store": "sitl campaign", "vehicles": ["otter"], "n": 2, "seed": 1,
+                        "inputs": inputs_digest(["otter"])}
     stored = {tuple(k): r for doc_ in lines[1:] for k, r in zip(doc_["keys"], doc_["records"])}
     assert sorted(stored) == [("otter", 0), ("otter", 1)]
     assert [stored[("otter", i)]["passed"] for i in (0, 1)] == [r["passed"] for r in doc["records"]]
