@@ -378,7 +378,9 @@ def _cmd_tune(args) -> int:
               f"GA2 on seas {result.dominated_seas('mu_asv_ga2')}")
         h = _held_out_json(result)
         if h:
-            print(f"held-out seas {h['seas']} ({h['statistic']} over them): chosen {h['chosen']}; front members still "
+            c = h["chosen"]
+            print(f"held-out seas {h['seas']} ({h['statistic']} over them): chosen {c['rms_distance_m']:.3g} m, "
+                  f"{c['rms_heading_deg']:.3g} deg, {c['chatter_us']:.3g} us; front members still "
                   f"dominating GA1 {h['front_members_dominating']['mu_asv_ga1']} of {len(result.gains)}, "
                   f"GA2 {h['front_members_dominating']['mu_asv_ga2']}")
         print(f"wrote {out / 'mu_asv_tuned.yaml'}, {out / 'front.csv'}, {out / 'front.png'}")
