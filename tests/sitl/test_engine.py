@@ -169,3 +169,41 @@ def test_bench_prints_both_rates_their_ratio_and_the_chunk_overhead(capsys):
     assert rec["ratio"] == pytest.approx(rec["workers_cases_per_s"] / rec["one_process_cases_per_s"], rel=0.01)
     assert 0.0 < rec["overhead_per_chunk_ms"] < 1000.0 and rec["cluster_start_s"] > 0.0
     assert 0.0 < rec["workers_cores_used"] <= 2.05
+
+
+def _free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_readme_cluster_dask_scheduler_and_dask_worker_via_the_environment(reference, monkeypatch):
+    """The README's two-machine recipe on one: `dask scheduler`, `dask worker ADDRESS` as their
+    own processes, the campaign sent there by DASK_SCHEDULER_ADDRESS."""
+    dask = Path(sys.executable).with_name("dask")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--dashboard-address", "127.0.0.1:0"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, start_new_session=True)]
+    try:
+        procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "2", "--nthreads", "1", "--host",
+                                       "127.0.0.1", "--dashboard-address", "127.0.0.1:0"], stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, start_new_session=True))
+        from distributed import Client
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(2, timeout=60)
+        monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", address)
+        stats = CampaignStats()
+        assert run_campaign(["otter"], N, seed=SEED, chunk=2, stats=stats) == reference
+        assert stats.engine == f"dask cluster {address}" and stats.chunks_run == 3
+    finally:
+        for p in reversed(procs):
+            os.killpg(p.pid, signal.SIGTERM)
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
