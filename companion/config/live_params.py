@@ -26,13 +26,14 @@ SECTIONS = (("surge", "SURGE"), ("sway", "SWAY"), ("yaw_rate", "YAWR"), ("roll_r
             ("station.along", "ALONG"), ("station.lateral", "LATP"), ("station.seed002", "S002"),
             ("station", "STN"), ("guidance", "GUID"))
 NOT_LIVE = {"station": ("actuator_time_constant_s", "fast_response_time_s", "thruster_dead_zone",
-                        "rudder_min_speed_m_s", "lateral_weight")}
+                        "rudder_min_speed_m_s", "lateral_weight", "steering_priority")}
 SHORT = {"observer_bandwidth_rad_s": "OBS_BW", "observer_order": "OBS_ORD", "measurement_filter_s": "FILT_S",
          "integral_per_s": "INT", "reference_time_constant_s": "REF_TC", "gain_per_s": "GAIN",
          "max_yaw_rate_deg_s": "MAX_RATE", "max_speed_m_s": "MAX_SPD", "integral_limit_m_s": "INT_LIM",
          "weathervane_time_constant_s": "WV_TC", "weathervane_min_force_n": "WV_MIN_F",
          "lookahead_m": "LOOKAHEAD", "acceptance_radius_m": "ACC_RAD", "alpha1_mm_s": "ALPHA1",
-         "alpha2_rad_s": "ALPHA2", "s11_s": "S11", "s12_s2": "S12", "s21_per_s": "S21"}
+         "alpha2_rad_s": "ALPHA2", "s11_s": "S11", "s12_s2": "S12", "s21_per_s": "S21",
+         "prediction_s": "PRED_S"}
 
 
 @dataclass(frozen=True)
