@@ -188,7 +188,6 @@ class ForceAllocator:
         rest = _largest_fitting_scale(turn, a, lo, hi)
         return turn + rest * a
 
-
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
                  thrust_state: np.ndarray, dt: float) -> tuple[AllocationResult, np.ndarray]:
         tau = np.array(tau, float)

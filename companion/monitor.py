@@ -126,7 +126,8 @@ def watch(s: MonitorState, p: MonitorParams, now_s: float, yaw_rate_rad_s: float
                 and bearing_to_hold_rad is not None:
             override = wrap_pi(bearing_to_hold_rad)
     new = replace(s, last_s=now_s, yaw_rate_lp=r_lp, surge_lp=u_lp, spin_since_s=spin_since,
-                  overspeed_since_s=over_since, overspeed_from=over_from, grow_since_s=grow_since, grow_from=grow_from, cannot_hold=announced)
+                  overspeed_since_s=over_since, overspeed_from=over_from, grow_since_s=grow_since,
+                  grow_from=grow_from, cannot_hold=announced)
     return new, Verdict(tuple(faults), warning, override)
 
 
