@@ -11,9 +11,9 @@ plant).  Tasks, from the demo's rows:
            slow-drive PWM std <= 60 us
   roll     (the AUV) 10 deg/s roll rate at 1.5 m/s, 60 s: steady <= 10 %, surge steady <= 3 %
 
-Speed and heading are judged on moving means over 3 s or 1.5 wave encounter periods (at most 10 s), whichever is
-longer (first-order wave motion is not controllable); the steady values are means over the
-last 25 %.  Random draws per case (seeded by the case
+Speed and heading are judged on moving means over 3 s or 1.5 wave encounter periods (at most
+10 s), whichever is longer (first-order wave motion is not controllable); the steady values are
+means over the last 25 %.  Random draws per case (seeded by the case
 number, so a case is the same whatever runs beside it): wind 0-12 m/s from any bearing with
 gusts (std 10 % of the wind), Hs 0-0.5 m from the wind, current 0-0.5 m/s towards any bearing,
 mass +-20 %, drag +-30 %, thrust +-15 % (the plant differs, the companion's file does not),
