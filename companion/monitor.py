@@ -9,7 +9,8 @@ spinning      the yaw rate, low-passed over 1 s (so waves, which swing it both w
 overspeed     the surge speed, low-passed over 2 s, above the set-point by the margin (and by
               half the set-point) for more than ``overspeed_time_s`` without slowing down: a
               fault.  A boat coasting down to a lower set-point (a lagged drive takes many
-              seconds) keeps losing speed and is not a runaway; a runaway does not slow.
+              seconds) keeps losing speed and is not a runaway; a runaway does not slow.  A
+              lower set-point counts as coming down over 10 s.
 cannot hold   the position error (station keeping) or the heading error above its threshold,
               still growing after ``cannot_hold_s`` while the allocator reports the actuators
               limited: a warning, then what the controller file says (``on_cannot_hold``):
@@ -28,6 +29,9 @@ from companion.frames import wrap_pi
 
 YAW_FILTER_S, SURGE_FILTER_S = 1.0, 2.0
 SLOWING_M_S = 0.05   # an overspeed whose low-passed speed has fallen this much starts its time again
+# after a lower set-point the overspeed is judged against one that comes down over this (the
+# mu_asv's drive lags 13.6 s): a boat still at the speed it was asked for a moment ago is no runaway
+SETPOINT_DECAY_S = 10.0
 
 
 class OnCannotHold(str, Enum):
@@ -63,6 +67,7 @@ class MonitorState:
     spin_since_s: float | None = None
     overspeed_since_s: float | None = None
     overspeed_from: float = 0.0        # the low-passed speed when the overspeed time (re)started
+    surge_reference: float | None = None   # the set-point, followed up at once and down over SETPOINT_DECAY_S
     grow_since_s: float | None = None
     grow_from: float = 0.0             # the error when it started growing under saturation
     cannot_hold: bool = False          # announced (re-armed once the error is back under threshold)
@@ -93,8 +98,12 @@ def watch(s: MonitorState, p: MonitorParams, now_s: float, yaw_rate_rad_s: float
     if spin_since is not None and now_s - spin_since > p.spin_time_s:
         faults.append(f"spinning: yaw rate {math.degrees(r_lp):+.0f} deg/s for {now_s - spin_since:.1f} s "
                       f"(limit {math.degrees(p.spin_yaw_rate_rad_s):.0f})")
-    over = (surge_setpoint_m_s is not None
-            and u_lp > surge_setpoint_m_s + max(p.overspeed_margin_m_s, 0.5 * abs(surge_setpoint_m_s)))
+    ref = None
+    if surge_setpoint_m_s is not None:
+        prev = s.surge_reference
+        ref = surge_setpoint_m_s if prev is None or surge_setpoint_m_s >= prev else \
+            _lp(prev, surge_setpoint_m_s, dt, SETPOINT_DECAY_S)
+    over = ref is not None and u_lp > ref + max(p.overspeed_margin_m_s, 0.5 * abs(ref))
     over_since, over_from = None, 0.0
     if over:
         if s.overspeed_since_s is None or u_lp < s.overspeed_from - SLOWING_M_S:
@@ -126,7 +135,7 @@ def watch(s: MonitorState, p: MonitorParams, now_s: float, yaw_rate_rad_s: float
                 and bearing_to_hold_rad is not None:
             override = wrap_pi(bearing_to_hold_rad)
     new = replace(s, last_s=now_s, yaw_rate_lp=r_lp, surge_lp=u_lp, spin_since_s=spin_since,
-                  overspeed_since_s=over_since, overspeed_from=over_from, grow_since_s=grow_since,
+                  overspeed_since_s=over_since, overspeed_from=over_from, surge_reference=ref, grow_since_s=grow_since,
                   grow_from=grow_from, cannot_hold=announced)
     return new, Verdict(tuple(faults), warning, override)
 

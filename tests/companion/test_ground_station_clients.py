@@ -16,6 +16,8 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
+from companion.config.controller import load_controller
+from companion.config.live_params import table
 from companion.statustext import Reassembly
 from tests.sitl.sitl_process import SitlProcess, gcs_env
 
@@ -213,7 +215,8 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gai
     assert "AP: companion: skipped #2 LAND: a boat does not land" in out
     assert "AP: Reached waypoint #1" in out                    # and flew it
     # the companion's gains through the parameter protocol: listed, shown, set, out of range refused
-    assert "Received 60 parameters" in out
+    n = len(table(load_controller("mu_asv_station")))     # every live gain of the file (64)
+    assert f"Received {n} parameters" in out
     assert re.search(r"ALONG_S11\s+14\.0\n", out) and re.search(r"ALONG_S11\s+12\.5\n", out), out[-2000:]
     assert "AP: companion: ALONG_S11 = 12.5 (was 14)" in out
     assert "AP: companion: ALONG_S11 100000 refused: 100000.0 is out of range; allowed 1e-06 .. 10000" in out

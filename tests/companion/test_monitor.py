@@ -16,7 +16,8 @@ def _run(seconds, p=MonitorParams(), yaw_rate=0.0, surge=0.0, surge_sp=None, err
         e = error(t) if callable(error) else error
         r = yaw_rate(t) if callable(yaw_rate) else yaw_rate
         u = surge(t) if callable(surge) else surge
-        s, v = watch(s, p, t, r, u, surge_sp, e, limited, bearing)
+        u_sp = surge_sp(t) if callable(surge_sp) else surge_sp
+        s, v = watch(s, p, t, r, u, u_sp, e, limited, bearing)
         if v.faults and first_fault is None:
             first_fault = (t, v.faults)
         if v.warning and first_warning is None:
@@ -68,3 +69,14 @@ def test_an_error_that_shrinks_or_free_actuators_are_not_cannot_hold():
     assert _run(10.0, error=shrinking, limited=True)[3] is None
     assert _run(10.0, error=("position", 6.0), limited=False)[3] is None
     assert _run(10.0, error=("heading", math.radians(10)), limited=True)[3] is None   # under 20 deg
+
+
+def test_a_lower_set_point_is_no_overspeed_while_the_drive_comes_down_but_a_runaway_is():
+    """1 -> 0.5 m/s at 10 s on the mu_asv (drive lag 13.6 s): still at 1.0-1.02 m/s 5 s later, only
+    slowly falling (seen on the real firmware through the bridge: aborted 'overspeed: 1.0 m/s
+    against 0.5'); the same step with the boat speeding up to 1.6 m/s is a runaway."""
+    sp = lambda t: 1.0 if t < 10.0 else 0.5
+    coast = lambda t: 1.02 if t < 15.0 else max(0.5, 1.02 - 0.03 * (t - 15.0))
+    assert _run(60.0, surge=coast, surge_sp=sp)[2] is None
+    t, faults = _run(60.0, surge=lambda t: 1.0 if t < 10.0 else min(1.8, 1.0 + 0.2 * (t - 10.0)), surge_sp=sp)[2]
+    assert 10.0 < t < 17.0 and "overspeed: " in faults[0], (t, faults)
