@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from smc_tools.bridged_firmware import BridgedFirmware, ardupilot_dir
-from smc_tools.demo import DEMOS, report
+from smc_tools.demo import DEMOS, _strict, report
 
 SEAS = {"calm": [], "demo": ["--wind", "5,0", "--waves", "0.2"]}
 ROVER_MODES = {"MANUAL": 0, "HOLD": 4, "LOITER": 5, "GUIDED": 15}
@@ -320,15 +320,3 @@ def run_compare(args) -> int:
               f"{results['companion']['bridge'].get('speedup')}x (asked {args.speedup:g}x), "
               f"{results['wall_s']:.0f} s wall; wrote {out / 'compare.json'}, {', '.join(str(p) for p in pngs)}")
     return 0
-
-
-def _strict(value):
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, np.generic):
-        return _strict(value.item())
-    return value

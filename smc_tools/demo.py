@@ -219,4 +219,6 @@ def _strict(value):
         return [_strict(v) for v in value]
     if isinstance(value, float) and not math.isfinite(value):
         return None
+    if isinstance(value, np.generic):
+        return _strict(value.item())
     return value

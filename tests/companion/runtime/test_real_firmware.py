@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from smc_tools.bridged_firmware import listening_tcp
 from tests.sitl.sitl_process import gcs_env
 
 REPO = Path(__file__).resolve().parents[3]
@@ -43,18 +44,7 @@ SPEEDUP = 5.0
 NEUTRAL_US = 1500
 
 
-def _listening(port: int) -> bool:
-    """A TCP socket in LISTEN on ``port`` (Linux /proc/net/tcp: state 0A), seen without connecting."""
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        try:
-            lines = Path(table).read_text().splitlines()[1:]
-        except OSError:
-            continue
-        for line in lines:
-            fields = line.split()
-            if fields[3] == "0A" and int(fields[1].rsplit(":", 1)[1], 16) == port:
-                return True
-    return False
+_listening = listening_tcp   # the one /proc/net/tcp LISTEN check (smc_tools.bridged_firmware)
 
 
 class Firmware:
