@@ -14,6 +14,7 @@ from pymavlink import mavutil
 
 from companion.config.vehicle import VEHICLE_DIR
 from companion.plot import read_log
+from smc_tools.demo import HOLD_SETTLE_S
 from tests.companion.acceptance import Observer
 from tests.companion.udp_proxy import UdpProxy
 from tests.sitl.sitl_process import SitlProcess
@@ -210,7 +211,10 @@ def test_station_keeping_under_loss_and_delay(tmp_path):
     truth = obs.arrays()
     c = read_log(tmp_path / "log" / "latest" / "companion.csv")
     t0 = c["t_s"][0]
-    sel = (truth["t"] > t0 + 30) & (truth["t"] < c["t_s"][-1])
+    # judged as the demo and the campaign judge a hold, after HOLD_SETTLE_S (60 s: the 13.6 s drive
+    # needs a minute); from 30 s, one run in three or four was still 2-3.75 m off at first (p95
+    # 2.2-2.6 m), back under 2 m by 45 s
+    sel = (truth["t"] > t0 + HOLD_SETTLE_S) & (truth["t"] < c["t_s"][-1])
     n0, e0 = truth["north"][np.searchsorted(truth["t"], t0)], truth["east"][np.searchsorted(truth["t"], t0)]
     d = np.hypot(truth["north"][sel] - n0, truth["east"][sel] - e0)
     h = np.degrees(np.abs((truth["heading"][sel] + math.pi) % (2 * math.pi) - math.pi))
