@@ -62,13 +62,29 @@ QUIET_YAW_RATE_RAD_S = 0.01
 QUIET_SURGE_M_S = 0.03
 
 
-class StepTestPipeline:
+class _OpenLoopPipeline:
+    """What a step test answers the runtime where a control pipeline would: its outputs are set by
+    the steps, the pilot's sticks and a controller reset change nothing, and there is no set-point
+    for the control monitor to judge."""
+    monitored = False
+    _neutral: tuple[float, ...]
+
+    def neutral(self) -> tuple[float, ...]:
+        return self._neutral
+
+    def manual(self, cmd, nav, dt):
+        return self._neutral
+
+    def reset_controllers(self) -> None:
+        pass
+
+
+class StepTestPipeline(_OpenLoopPipeline):
     """Drop-in for ``Pipeline`` in the runtime: same tick interface, open-loop steps.  A settle
     step lasts at least its duration and then until the boat is quiet (|r| < 0.01 rad/s and
     |u| < 0.03 m/s, at most three times its duration), so every test starts from rest as the
     first-order fits assume."""
 
-    monitored = False   # open-loop steps track no set-point: the control monitor has nothing to judge
 
     def __init__(self, steps: list[Step], neutral: tuple[float, ...]):
         self.steps, self._neutral = steps, neutral
@@ -91,14 +107,6 @@ class StepTestPipeline:
         self.progress.done = True
         return Setpoint(step_name="done"), self._neutral, {}
 
-    def neutral(self) -> tuple[float, ...]:
-        return self._neutral
-
-    def manual(self, cmd, nav, dt):
-        return self._neutral
-
-    def reset_controllers(self) -> None:
-        pass
 
 
 def total_duration_s(steps: list[Step]) -> float:
@@ -227,7 +235,7 @@ class _Segment:
     max_s: float
 
 
-class LayoutStepTest:
+class LayoutStepTest(_OpenLoopPipeline):
     """Drop-in for ``Pipeline`` (as ``StepTestPipeline``): the step tests of any layout, from
     the init file's patterns.  Rest at neutral (the sea's noise), a doubling sweep on the surge
     pattern, surge steps at the gains that give ``speeds_m_s``, then yaw: by the bow thruster at
@@ -235,7 +243,6 @@ class LayoutStepTest:
     nothing without way on).  Every step ends in neutral; settles end inside the sea's noise or
     at their bound."""
 
-    monitored = False
 
     def __init__(self, layout, plan: LayoutPlan = LayoutPlan()):
         self.layout, self.plan = layout, plan
@@ -334,11 +341,3 @@ class LayoutStepTest:
         self.progress.done = True
         return Setpoint(step_name="done"), self._neutral, {}
 
-    def neutral(self) -> tuple[float, ...]:
-        return self._neutral
-
-    def manual(self, cmd, nav, dt):
-        return self._neutral
-
-    def reset_controllers(self) -> None:
-        pass
