@@ -6,12 +6,12 @@ pipeline and estimator behind the SITL's sensor noise and a delayed link, on the
 plant).  Tasks, from the demo's rows:
 
   speed    0 -> cruise from rest, 60 s: overshoot <= 10 %, within 5 % in <= 30 s, steady <= 2 %
-  heading  +30 deg at cruise, 40 s: overshoot <= 10 %, within 2 deg in <= 20 s, steady <= 1 deg
+  heading  +30 deg at cruise (after 30 s, the mu_asv 60 s, at cruise), 40 s: overshoot <= 10 %, within 2 deg in <= 20 s, steady <= 1 deg
   station  hold 120 s bow into the wind (starting so): after 60 s p95 <= 0.5 m and <= 3 deg,
            slow-drive PWM std <= 60 us
-  roll     (the AUV) 10 deg/s roll rate at 1.5 m/s, 60 s: steady <= 10 %, surge steady <= 3 %
+  roll     (the AUV) 10 deg/s roll rate at 1.5 m/s (after 30 s at it), 60 s: steady <= 10 %, surge steady <= 3 %
 
-Speed and heading are judged on moving means over 3 s or 1.5 wave encounter periods (at most
+Speed and heading are judged on moving means over 3 s or 2 wave encounter periods (at most
 10 s), whichever is longer (first-order wave motion is not controllable); the steady values are
 means over the last 25 %.  Random draws per case (seeded by the case
 number, so a case is the same whatever runs beside it): wind 0-12 m/s from any bearing with
@@ -51,10 +51,11 @@ class VehicleSpec:
     cruise_m_s: float
     tasks: tuple[str, ...]
     sea: bool = True             # surface vehicle: wind and waves apply
+    lead_s: float = 30.0         # at cruise before a step made under way (heading, roll): the drive settles
 
 
 VEHICLES = {
-    "mu_asv": VehicleSpec("mu_asv_station", 1.0, ("station", "speed", "heading")),
+    "mu_asv": VehicleSpec("mu_asv_station", 1.0, ("station", "speed", "heading"), lead_s=60.0),  # 13.6 s drive
     "touristant": VehicleSpec("touristant_surge_heading", 2.0, ("speed", "heading")),
     "otter": VehicleSpec("otter_surge_heading", 1.0, ("speed", "heading")),
     "auv_2dof": VehicleSpec("auv_surge_roll_robust", 1.5, ("speed", "roll"), sea=False),
@@ -124,14 +125,17 @@ def _mission(case: Case, spec: VehicleSpec):
         if case.vehicle == "auv_2dof":
             steps = [{"name": "speed", "duration_s": 60, "surge_m_s": spec.cruise_m_s, "roll_rate_deg_s": 0}]
         return steps, zero
+    # a step under way starts from a boat at cruise: started at cruise speed with the drive at rest,
+    # the hull would slow down in the first seconds and the step would be judged on a speed
+    # recovery (the mu_asv's 13.6 s drive: down to 0.03 m/s into 10 m/s wind, then a turn at no way)
+    x0 = list(zero)
+    x0[4] = spec.cruise_m_s
     if case.task == "heading":
-        x0 = list(zero)
-        x0[4] = spec.cruise_m_s
-        return [{"name": "heading", "duration_s": 40, "surge_m_s": spec.cruise_m_s, "heading_deg": 30}], x0
+        lead = {"name": "cruise", "duration_s": spec.lead_s, "surge_m_s": spec.cruise_m_s, "heading_deg": 0}
+        return [lead, {"name": "heading", "duration_s": 40, "surge_m_s": spec.cruise_m_s, "heading_deg": 30}], x0
     if case.task == "roll":
-        x0 = list(zero)
-        x0[4] = spec.cruise_m_s
-        return [{"name": "roll", "duration_s": 60, "surge_m_s": spec.cruise_m_s, "roll_rate_deg_s": 10}], x0
+        lead = {"name": "cruise", "duration_s": spec.lead_s, "surge_m_s": spec.cruise_m_s, "roll_rate_deg_s": 0}
+        return [lead, {"name": "roll", "duration_s": 60, "surge_m_s": spec.cruise_m_s, "roll_rate_deg_s": 10}], x0
     x0 = list(zero)
     x0[2] = math.radians(case.wind_from_deg)      # already bow into the wind: the hold, not the turn, is judged
     return [{"name": "station", "duration_s": STATION_S, "hold": "here", "heading_deg": case.wind_from_deg}], x0
@@ -141,8 +145,11 @@ MEAN_WINDOW_MAX_S = 10.0
 
 
 def mean_window_s(sea: EnvironmentConfig, heading_deg: float = 0.0, speed_m_s: float = 0.0) -> float:
-    """The judging window: 3 s (the demo's, 1.4 peak periods at Hs 0.2 m) or 1.5 periods of the
-    case's waves as the boat meets them, whichever is longer, at most 10 s.  A boat under way
+    """The judging window: 3 s (the demo's, 1.4 peak periods at Hs 0.2 m) or two periods of the
+    case's waves as the boat meets them, whichever is longer, at most 10 s.  Whole periods: a
+    moving mean over 1.5 periods keeps |sin(1.5 pi) / (1.5 pi)| = 21 % of a wave's swing (at Hs
+    0.4 m the mu_asv's surge swings +-0.25 m/s: a 5 % band on 1 m/s judged the waves), over two
+    periods none of the peak's.  A boat under way
     meets the waves at the encounter frequency omega_e = omega_p - omega_p^2 U cos(chi) / g
     (chi between its heading and the waves' travel): running before them it meets them seldom
     (at 2 m/s before Tp 3.2 s waves, every 5 s), and the surge and yaw they cause swing at that
@@ -154,7 +161,7 @@ def mean_window_s(sea: EnvironmentConfig, heading_deg: float = 0.0, speed_m_s: f
     chi = math.radians(heading_deg - (wave_from + 180.0))
     omega_e = abs(omega_p - omega_p ** 2 * speed_m_s * math.cos(chi) / GRAVITY_M_S2)
     period_s = 2.0 * math.pi / omega_e if omega_e > 0.0 else math.inf
-    return min(MEAN_WINDOW_MAX_S, max(WAVE_MEAN_S, 1.5 * period_s))
+    return min(MEAN_WINDOW_MAX_S, max(WAVE_MEAN_S, 2.0 * period_s))
 
 
 def moving_mean(y: np.ndarray, n: int) -> np.ndarray:
@@ -187,8 +194,16 @@ def run_case(case: Case) -> dict:
     final = steps[-1]
     n = max(1, int(round(mean_window_s(sea, float(final.get("heading_deg") or 0.0), spec.cruise_m_s)
                          * cfg.rate_hz)))
-    metrics, checks = _judge(case, spec, tr, n, model)
+    metrics, checks = _judge(case, spec, judged_step(tr, len(steps) - 1), n, model)
     return {**rec, "metrics": metrics, "checks": checks, "passed": all(checks.values())}
+
+
+def judged_step(tr, index: int):
+    """The part of the trace where the mission ran step ``index`` (the lead-in is not judged)."""
+    keep = np.array([sp.step_index == index for sp in tr.setpoints])
+    return replace(tr, t=tr.t[keep], state=tr.state[keep], pwm=tr.pwm[keep],
+                   setpoints=[sp for sp, k in zip(tr.setpoints, keep) if k],
+                   diagnostics=[d for d, k in zip(tr.diagnostics, keep) if k])
 
 
 def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[dict, dict]:

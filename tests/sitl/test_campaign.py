@@ -67,15 +67,29 @@ def test_campaign_refuses_an_unknown_vehicle(capsys):
 
 
 def test_the_judging_window_follows_the_waves_as_the_boat_meets_them():
-    """Tp 3.2 s waves from the north: at rest 1.5 Tp = 4.8 s; running before them at 2 m/s it
-    meets them every 2 pi / (omega_p - omega_p^2 U / g) = 5.2 s (window 7.8 s); heading into them
-    every 2.3 s (window 3.5 s); a boat surfing at their speed is capped at 10 s; calm: 3 s."""
+    """Tp 3.2 s waves from the north: at rest 2 Tp = 6.4 s; running before them at 2 m/s it
+    meets them every 2 pi / (omega_p - omega_p^2 U / g) = 5.2 s (window 10 s, the cap); heading
+    into them every 2.3 s (window 4.6 s); a boat surfing at their speed is capped at 10 s; calm: 3 s."""
     from sitl.campaign import mean_window_s
     from sitl.environment import EnvironmentConfig
     sea = EnvironmentConfig(wave_hs_m=0.4, wave_peak_period_s=3.2, wind_from_deg=0.0)
     w = 2 * math.pi / 3.2
-    assert mean_window_s(sea) == pytest.approx(4.8)
-    assert mean_window_s(sea, 180.0, 2.0) == pytest.approx(1.5 * 2 * math.pi / (w - w * w * 2.0 / 9.80665), rel=1e-6)
-    assert mean_window_s(sea, 0.0, 2.0) == pytest.approx(1.5 * 2 * math.pi / (w + w * w * 2.0 / 9.80665), rel=1e-6)
+    assert mean_window_s(sea) == pytest.approx(6.4)
+    assert mean_window_s(sea, 180.0, 2.0) == 10.0
+    assert mean_window_s(sea, 0.0, 2.0) == pytest.approx(2 * 2 * math.pi / (w + w * w * 2.0 / 9.80665), rel=1e-6)
     assert mean_window_s(sea, 180.0, 9.80665 / w) == 10.0
     assert mean_window_s(EnvironmentConfig()) == 3.0
+
+
+def test_a_step_under_way_is_judged_after_a_lead_in_at_cruise():
+    """The heading step starts from a boat at cruise, its drive trimmed (the mu_asv's 13.6 s
+    drive: 60 s), and only the step is judged (in calm water it then meets the targets)."""
+    from dataclasses import replace
+    from sitl import campaign
+    c = replace(next(c for c in draw_cases("mu_asv", 6) if c.task == "heading"), wind_m_s=0.0, wave_hs_m=0.0,
+                current_m_s=0.0, mass_scale=1.0, drag_scale=1.0, thrust_scale=1.0)
+    steps, _ = campaign._mission(c, campaign.VEHICLES["mu_asv"])
+    assert [s["name"] for s in steps] == ["cruise", "heading"] and steps[0]["duration_s"] == 60.0
+    r = run_case(c)
+    assert r["passed"], r
+    assert r["metrics"]["overshoot_pct"] <= 10.0 and r["metrics"]["settling_s"] <= 20.0
