@@ -19,14 +19,17 @@ source: >
   three seeds: p95 0.20-0.46 m, mains std 48-52 us.
   Yaw (bow thruster, 0.3 s lag, led by the allocator to respond in 0.15 s: fast_response_time_s):
   held into the wind the hull is weathervane-unstable and the waves yaw it hard, so the rate loop
-  keeps its authority (K = eta m33 = 15 N m, slope K/phi = 15 N m s/rad) and a 0.5 rad/s observer
-  takes the steady wind and wave moment (0.3 rad/s left a 0.5-0.8 deg bias for 20 s after each turn:
-  the demo's +30 deg step in lockstep, seeds 1-8, passes 6 of 8 against 5, settles in 3.6-4.1 s
-  against 3.4-9.0, hold heading p95 0.6-0.8 deg against 0.8-1.1; halving the slope lost it); the heading loop is proportional (0.5 /s): the observer
-  gives the integral action that the former slow heading integral gave.  Sized for the lossy,
-  slow link (tests: 20 % loss and 160 ms each way): without the lead p95 2-4 deg there, with it
-  0.7-1.0 deg; a 1 rad/s observer or a slope of 30 N m s/rad loses the heading there.  A yaw-rate
-  low-pass (even 0.2 s) costs the unstable yaw loop its phase.
+  keeps its authority (K = eta m33 = 22 N m, slope K/phi = 22 N m s/rad), a 0.8 rad/s observer
+  takes the wind and wave moment and the heading loop is proportional (0.8 /s): the observer gives
+  the integral action.  A turn in strong wind changes the wind's moment as it goes, so the observer
+  and the slope must follow it: the former set (eta 2, 0.5 rad/s, 0.5 /s) overshot 10-35 % in
+  8-12 m/s wind; in the campaign's +30 deg steps (`sitl evaluate --campaign 200 --vehicles mu_asv`)
+  it passed 32 of 66, this one 48 of 66 (the demo's steps still pass).  A faster loop behind the
+  link's delay needs its Smith predictor (prediction_s 0.16 s): without it the 20 % loss and 160 ms
+  each way test lost the heading (p95 39 deg); with it p95 0.35-0.44 m, 0.5-0.8 deg there (the former
+  set, no predictor: 0.58-0.75 m, 1.7-2.2 deg).  A prediction of the whole round trip (0.24-0.3 s)
+  costs the campaign's steps 4 passes of 24 (the plant differs from the model it predicts with).
+  A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.
   Weathervaning (weathervane_time_constant_s 20 s): the bow thruster cannot hold the hull across a
   current (0.4 m/s on the beam: p95 55 m on a fixed heading), so once the force that cancels the
   observers' estimates has more than 5 N across the bow, the held heading turns towards it at
@@ -37,8 +40,8 @@ source: >
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}
-yaw_rate: {law: dob, eta: 2.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 0.5}
-heading: {gain_per_s: 0.5, max_yaw_rate_deg_s: 20}
+yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 0.8, prediction_s: 0.16}
+heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 20}
 station:
   along: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
   lateral: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}
