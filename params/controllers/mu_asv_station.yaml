@@ -26,7 +26,7 @@ source: >
   8-12 m/s wind; in the campaign's +30 deg steps (`sitl evaluate --campaign 200 --vehicles mu_asv`)
   it passed 32 of 66, this one 48 of 66 (the demo's steps still pass).  A faster loop behind the
   link's delay needs its Smith predictor (prediction_s 0.16 s): without it the 20 % loss and 160 ms
-  each way test lost the heading (p95 39 deg); with it p95 0.35-0.44 m, 0.5-0.8 deg there (the former
+  each way test lost the heading (p95 39 deg); with it p95 0.35-0.58 m, 0.5-1.25 deg there (seeds 1-5) (the former
   set, no predictor: 0.58-0.75 m, 1.7-2.2 deg).  A prediction of the whole round trip (0.24-0.3 s)
   costs the campaign's steps 4 passes of 24 (the plant differs from the model it predicts with).
   A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.

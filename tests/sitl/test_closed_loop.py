@@ -30,7 +30,7 @@ def _hold(link: LinkImpairment, seed: int):
 def test_station_keeping_heading_survives_160_ms_each_way_and_20_percent_loss(seed):
     link = LinkImpairment(delay_ticks=8, loss=0.2, heading_noise_deg=0.2, yaw_rate_noise_deg_s=0.3, seed=seed)
     p95_m, p95_deg, _ = _hold(link, seed)
-    assert p95_m < 1.0 and p95_deg < 3.0, (p95_m, p95_deg)   # measured 0.58-0.75 m, 1.7-2.2 deg
+    assert p95_m < 1.0 and p95_deg < 2.0, (p95_m, p95_deg)   # measured 0.35-0.58 m, 0.5-1.25 deg (seeds 1-5)
 
 
 def test_the_link_delays_and_drops_commands():
