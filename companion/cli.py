@@ -174,15 +174,20 @@ def _cmd_steptest(args) -> int:
     from companion.steptest import StepTestPipeline, schedule, total_duration_s
     logging.basicConfig(level=getattr(logging, args.log_level.upper()), format="%(asctime)s %(name)s %(message)s")
     _check_clock(args)
-    from companion.steptest import LayoutPlan, LayoutStepTest
+    from companion.steptest import (BOAT_CRUISE_M_S, BOAT_SPEEDS_M_S, SUB_CRUISE_M_S, SUB_SPEEDS_M_S, LayoutPlan,
+                                    LayoutStepTest)
     layout = _layout_file(args.vehicle)
     if layout is not None:   # from the init file alone: sweep first, then the gains it chose
         vehicle = layout
-        plan = LayoutPlan(speeds_m_s=args.speeds, cruise_m_s=args.cruise_m_s, max_gain=args.max_gain,
-                          surge_s=args.surge_s or LayoutPlan.surge_s, yaw_s=args.yaw_s or LayoutPlan.yaw_s)
+        sub = layout.frame == "sub"
+        speeds = args.speeds or (SUB_SPEEDS_M_S if sub else BOAT_SPEEDS_M_S)
+        cruise = args.cruise_m_s or (SUB_CRUISE_M_S if sub else BOAT_CRUISE_M_S)
+        plan = LayoutPlan(speeds_m_s=speeds, cruise_m_s=cruise, max_gain=args.max_gain,
+                          surge_s=args.surge_s or LayoutPlan.surge_s, yaw_s=args.yaw_s or LayoutPlan.yaw_s,
+                          roll_gains=args.roll_gains or LayoutPlan.roll_gains, roll_s=args.roll_s or LayoutPlan.roll_s)
         pipe = LayoutStepTest(layout, plan)
         yaw_tests = {"lateral": 1, "rudder": 1, "differential": 2}.get(layout.yaw.by if layout.yaw else "", 0)
-        longest_s = plan.longest_s(len(pipe.sweep), yaw_tests)
+        longest_s = plan.longest_s(len(pipe.sweep), yaw_tests, 2 if layout.roll is not None else 0)
         steps = None
     else:
         vehicle = _physical_vehicle(args.vehicle, "steptest")
@@ -430,11 +435,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="each surge step (default 60 s; from an init file at least 20 s, then until steady, at most 90 s)")
     p.add_argument("--yaw-s", type=usage.positive_seconds, default=None,
                    help="each yaw step (default 15 s; 8 s from an init file)")
-    p.add_argument("--speeds", type=usage.speeds, default=(1.0, 2.0, 3.0),
-                   help="init files: the speeds of interest, m/s (the sweep picks the gains that give them)")
-    p.add_argument("--cruise-m-s", type=usage.positive_speed, default=2.0,
-                   help="init files: the speed yaw is tested at when the boat steers by rudder or thrust difference")
+    p.add_argument("--speeds", type=usage.speeds, default=None,
+                   help="init files: the speeds of interest, m/s (the sweep picks the gains that give them; "
+                        "default 1,2,3 for a boat, 0.25,0.5,0.75 for a sub)")
+    p.add_argument("--cruise-m-s", type=usage.positive_speed, default=None,
+                   help="init files: the speed yaw (rudder or thrust difference) and a sub's roll are tested at "
+                        "(default 2 for a boat, 0.5 for a sub)")
     p.add_argument("--max-gain", type=usage.gain, default=0.5, help="init files: the sweep's top input gain")
+    p.add_argument("--roll-gains", type=usage.gains, default=None,
+                   help="init files with a roll axis (a sub): the roll steps' input gains, each both ways at rest "
+                        "and at cruise, large enough to roll past the righting moment (default 0.7,1.0)")
+    p.add_argument("--roll-s", type=usage.positive_seconds, default=None, help="each roll step (default 6 s)")
     p.add_argument("--log", required=True, help="folder: each run writes DIR/<UTC time>/, DIR/latest the newest")
     p.add_argument("--rate", type=usage.rate_hz, default=None,
                    help="10-200 Hz (default 50, slower if the autopilot serves attitude slower)")

@@ -1,7 +1,8 @@
 """``companion identify LOG``: seed 002's identification from a step-test log.
 
 Per step: eq. (8) fitted to the travelled distance (mm, from the step's starting point) for
-surge steps, eq. (7) to the yaw rate (rad/s) for rotation steps.  Prints a table shaped like
+surge steps, eq. (7) to the yaw rate (rad/s) for rotation steps and to the roll rate (rad/s)
+for a sub's roll steps.  Prints a table shaped like
 seed 002's Tables 2-4 with the fit quality, and writes an identified first-order vehicle file.
 """
 from __future__ import annotations
@@ -19,10 +20,11 @@ from companion.plot import read_log
 
 @dataclass(frozen=True)
 class StepResult:
-    test: str          # surge, yaw_starboard, yaw_port
+    test: str          # surge, yaw_starboard, yaw_port, roll_starboard, roll_port
     input_gain: float
     fit: FirstOrderFit
-    surge_gain: float = 0.0   # yaw steps taken while moving (a rudder's): the surge gain held
+    surge_gain: float = 0.0   # yaw / roll steps taken while moving (a rudder's): the surge gain held
+    peak: float = 0.0         # rate steps: the largest rate in the step's direction (rad/s)
 
     @property
     def e_per_gain(self) -> float:
@@ -37,10 +39,10 @@ def identify_log(path: Path) -> list[StepResult]:
     i = 0
     while i < len(names):
         name = names[i]
-        j = i
+        j = i + 1        # (an empty step name reads as NaN, which equals nothing, itself included)
         while j < len(names) and names[j] == name:
             j += 1
-        if isinstance(name, str) and name.split(" ")[0] in ("surge", "yaw+", "yaw-") and j - i > 20:
+        if isinstance(name, str) and name.split(" ")[0] in ("surge", "yaw+", "yaw-", "roll+", "roll-") and j - i > 20:
             words = name.split(" ")
             kind, g = words[0], float(words[1])
             at = float(words[3]) if len(words) >= 4 and words[2] == "at" else 0.0
@@ -49,24 +51,26 @@ def identify_log(path: Path) -> list[StepResult]:
                 d = np.hypot(c["north_m"][i:j] - c["north_m"][i], c["east_m"][i:j] - c["east_m"][i]) * 1000.0
                 out.append(StepResult("surge", g, fit_distance(t, d)))
             else:
-                sign = 1.0 if kind == "yaw+" else -1.0
-                r = c["yaw_rate_rad_s"][i:j]
+                sign = 1.0 if kind.endswith("+") else -1.0
+                axis = kind[:-1]                     # yaw or roll: eq. (7) on that rate
+                r = c[f"{axis}_rate_rad_s"][i:j]
                 if "attitude_age_s" in c:
                     # each rate at the time the autopilot measured it, once: not the loop's tick time
                     ts = c["t_s"][i:j] - c["attitude_age_s"][i:j] - c["t_s"][i]
                     ts, first = np.unique(np.round(ts, 4), return_index=True)
                     keep = ts >= 0.0
                     t, r = ts[keep], r[first][keep]
-                out.append(StepResult("yaw_starboard" if sign > 0 else "yaw_port", g, fit_rate(t, sign * r), at))
+                out.append(StepResult(f"{axis}_starboard" if sign > 0 else f"{axis}_port", g, fit_rate(t, sign * r), at,
+                                      float(np.max(sign * r)) if len(r) else 0.0))
         i = j
     return out
 
 
 def averages(results: list[StepResult]) -> dict[str, tuple[float, float, float]]:
-    """Per test: (mean E / input gain, mean tau, min R^2)."""
+    """Per test: (mean E / input gain, mean tau, min R^2); roll over the steps that kept rolling."""
     out = {}
-    for test in ("surge", "yaw_starboard", "yaw_port"):
-        sel = [r for r in results if r.test == test]
+    for test in ("surge", "yaw_starboard", "yaw_port", "roll_starboard", "roll_port"):
+        sel = [r for r in results if r.test == test and (not test.startswith("roll") or sustained(r))]
         if sel:
             out[test] = (float(np.mean([r.e_per_gain for r in sel])), float(np.mean([r.fit.time_constant_s for r in sel])),
                          float(min(r.fit.r_squared for r in sel)))
@@ -74,10 +78,13 @@ def averages(results: list[StepResult]) -> dict[str, tuple[float, float, float]]
 
 
 def table(results: list[StepResult]) -> str:
-    lines = [f"{'test':<15}{'input gain':>11}{'E':>10}{'E/gain':>10}{'tau s':>8}{'R^2':>9}  (surge E in mm/s, yaw in rad/s)"]
+    lines = [f"{'test':<15}{'input gain':>11}{'E':>10}{'E/gain':>10}{'tau s':>8}{'R^2':>9}  (surge E in mm/s, yaw and roll in rad/s)"]
     for r in results:
+        held = r.test.startswith("roll") and not sustained(r)
         lines.append(f"{r.test:<15}{r.input_gain:>11.4f}{r.fit.gain_e:>10.3f}{r.e_per_gain:>10.3f}"
-                     f"{r.fit.time_constant_s:>8.2f}{r.fit.r_squared:>9.4f}")
+                     f"{r.fit.time_constant_s:>8.2f}{r.fit.r_squared:>9.4f}"
+                     + ("  held at an angle: not used" if held else "")
+                     + (f"  at surge gain {r.surge_gain:g}" if r.test.startswith("roll") and r.surge_gain else ""))
     for test, (e, tau, r2) in averages(results).items():
         lines.append(f"{test + ' average':<26}{'':>10}{e:>10.3f}{tau:>8.2f}{r2:>9.4f}")
     return "\n".join(lines)
@@ -156,9 +163,59 @@ def identified_from_layout(layout, results: list[StepResult]) -> dict:
                              f"T ~ 1/U), a thruster's are not")
         else:
             notes.append("yaw: a turning direction gave no positive fit (check yaw.pattern's sign): no yaw axis")
+    roll = [r for r in results if r.test.startswith("roll")]
+    if layout.roll is not None and roll:
+        axis_doc = _rate_axis(roll, "roll", pattern(layout.roll))
+        if axis_doc is None:
+            notes.append("roll: no roll step kept rolling in both directions (a righting moment held an angle, or "
+                         "roll.pattern's sign is wrong): no roll axis; re-run steptest with larger --roll-gains")
+        else:
+            doc["roll"] = axis_doc
+            held = sorted({r.input_gain for r in roll if not sustained(r)})
+            notes.append(f"roll: eq. (7) on the roll rate, E and tau per direction averaged over the roll steps that "
+                         f"kept rolling, at rest and at surge gain {axis_doc['surge_gain']:g} (roll.steps lists each "
+                         f"fit)" + (f"; gain(s) {', '.join(f'{g:g}' for g in held)} stopped at an angle (a righting "
+                                    f"moment) and are not used" if held else ""))
     doc["check"] = list(layout.check)
     doc["source"] = "; ".join(notes)
     return doc
+
+
+# a roll step whose fitted steady rate is under half its peak did not keep rolling: a righting
+# moment (a sub's buoyancy above its weight) stopped it at an angle.  Eq. (7) then fits the
+# angle's settling, not a rate lag (the real ArduSub SITL: gain 0.1 / 0.2 / 0.4 held 7 / 17 /
+# 58 deg with "E" 0.2 rad/s per gain; 0.7 and 1.0 rolled on at 1.8-1.9)
+SUSTAINED_FRACTION = 0.5
+
+
+def sustained(r: StepResult) -> bool:
+    """A rate step that kept its rate (steady E at least half the peak).  Pure."""
+    return r.fit.gain_e > 0 and r.fit.gain_e >= SUSTAINED_FRACTION * r.peak
+
+
+def _rate_axis(results: list[StepResult], axis: str, pattern: list[dict]) -> dict | None:
+    """A rate axis (roll) from its steps both ways: E per gain and tau per direction, the mean
+    over the steps that kept rolling (at rest and moving: a vectored frame's thrusters roll it
+    the same at the speeds it runs; ``steps`` keeps each fit so a difference shows).  None when
+    a direction has no such step (the pattern's sign is wrong, or every gain was too small to
+    roll past the righting moment)."""
+    stb = [r for r in results if r.test == f"{axis}_starboard" and sustained(r)]
+    port = [r for r in results if r.test == f"{axis}_port" and sustained(r)]
+    if not stb or not port:
+        return None
+    mean = lambda rs, f: round(float(np.mean([f(r) for r in rs])), 4)  # noqa: E731
+    moving = [r.surge_gain for r in results if r.surge_gain > 0]
+    return {"e_positive_per_gain": mean(stb, lambda r: r.e_per_gain),
+            "tau_positive_s": round(mean(stb, lambda r: r.fit.time_constant_s), 3),
+            "e_negative_per_gain": mean(port, lambda r: r.e_per_gain),
+            "tau_negative_s": round(mean(port, lambda r: r.fit.time_constant_s), 3),
+            "pattern": pattern, "fit_r_squared": round(float(min(r.fit.r_squared for r in stb + port)), 4),
+            "surge_gain": round(moving[0], 4) if moving else 0.0,
+            "steps": [{"direction": r.test.split("_")[1], "gain": round(r.input_gain, 4),
+                       "surge_gain": round(r.surge_gain, 4), "e_per_gain": round(r.e_per_gain, 4),
+                       "tau_s": round(r.fit.time_constant_s, 3), "r_squared": round(r.fit.r_squared, 4),
+                       "peak_rad_s": round(r.peak, 4), "used": int(sustained(r))}
+                      for r in results]}
 
 
 def write_identified(path: Path, doc: dict) -> None:

@@ -34,13 +34,13 @@ def check_pairing(model_vehicle: Vehicle | IdentifiedVehicle, controller: Contro
 PROFILE_DOFS = {"surge-heading": ("surge", "yaw"), "surge-roll": ("surge", "roll"),
                 "station-keeping": ("surge", "yaw"), "waypoints": ("surge", "yaw")}
 PROFILE_CONTROLLERS = {"surge-heading": "touristant_surge_heading, identified_surge_heading",
-                       "surge-roll": "auv_surge_roll", "station-keeping": "mu_asv_station, mu_asv_ga1, mu_asv_tuned",
+                       "surge-roll": "auv_surge_roll, identified_surge_roll", "station-keeping": "mu_asv_station, mu_asv_ga1, mu_asv_tuned",
                        "waypoints": "a controller file with profile: waypoints"}
 
 
 def vehicle_dofs(v: Vehicle | IdentifiedVehicle) -> tuple[str, ...]:
     if isinstance(v, IdentifiedVehicle):
-        return ("surge",) + (("yaw",) if v.yaw is not None else ())
+        return ("surge",) + (("yaw",) if v.yaw is not None else ()) + (("roll",) if v.roll is not None else ())
     return v.dofs
 
 
@@ -165,6 +165,8 @@ class Pipeline:
             gains = {"surge": cmd.surge}
             if self.allocator.vehicle.yaw is not None:
                 gains["yaw"] = cmd.yaw
+            if self.allocator.vehicle.roll is not None:
+                gains["roll"] = cmd.roll
             return self.allocator.allocate(gains).pwm_us
         a = self.allocator.authority(nav.surge_m_s)
         tau = (cmd.surge * a[0], cmd.lateral * a[1], cmd.yaw * a[2], cmd.roll * a[3])

@@ -49,6 +49,7 @@ class ControlInternal:
     integrals: dict[str, float] = field(default_factory=lambda: {k: 0.0 for k in LOOPS})
     limits: dict[str, int] = field(default_factory=dict)   # from the allocator, previous tick
     yaw_sign: float = 1.0
+    roll_sign: float = 1.0                                 # which direction's identified roll E the loop uses
     surge_ref: float | None = None                         # reference model state (m/s)
     filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
     applied: dict[str, float] = field(default_factory=dict)   # from the allocator, previous tick
@@ -313,8 +314,28 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         diag["yaw_rate_d"] = d_r
         _diag(diag, "yaw_rate", d, r_d)
         diag["heading_sp"] = sp.heading_rad
+    roll_sign = internal.roll_sign
+    if profile == "surge-roll" and sp.roll_rate_rad_s is not None and m.vehicle.roll is not None:
+        # seed 002's first-order lag on the roll rate, p_dot = (E g - p) / tau (eq. (7) fitted per
+        # direction), with seed 000 eq. (26)'s rate SMC on it; the direction's E is the set-point's
+        # (held through a zero set-point, as yaw's, so the pair does not flip with the noise)
+        p_d = sp.roll_rate_rad_s
+        if abs(p_d) > 1e-3:
+            roll_sign = 1.0 if p_d > 0 else -1.0
+        e_gain, tau = m.gain_and_tau("roll", roll_sign)
+        g = cfg.roll_rate
+        p = _filtered("roll_rate", nav.roll_rate_rad_s, g.measurement_filter_s, internal, dt, filt)
+        d_p = _disturbance("roll_rate", g, p, (e_gain * applied.get("roll", 0.0) - p) / tau, internal, dt, obs)
+        # dob: -p_d/tau is the feed-forward; the seed law's -p/tau feeds the measured rate back
+        # through 1/E (positive feedback once E is underestimated: issue 11's 50 deg/s roll)
+        gains["roll"], ints["roll_rate"], d = rate_smc(p, p_d, -(p_d if g.law == DOB else p) / tau, e_gain / tau, g,
+                                                       ints["roll_rate"], dt, limit=_limit(internal, "roll"),
+                                                       disturbance=d_p)
+        diag["roll_rate_d"] = d_p
+        _diag(diag, "roll_rate", d, p_d)
     return Command(CommandKind.GAIN, gains=gains), evolve(internal, integrals=ints, yaw_sign=yaw_sign,
-                                                          surge_ref=surge_ref, filtered=filt, observers=obs), diag
+                                                          roll_sign=roll_sign, surge_ref=surge_ref, filtered=filt,
+                                                          observers=obs), diag
 
 
 def _seed002_dps(m: FirstOrderModel, g, nav, sp, internal, dt):

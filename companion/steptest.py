@@ -60,6 +60,7 @@ class _Progress:
 
 QUIET_YAW_RATE_RAD_S = 0.01
 QUIET_SURGE_M_S = 0.03
+QUIET_ROLL_RATE_RAD_S = 0.01     # a gyro's noise, as for yaw
 
 
 class _OpenLoopPipeline:
@@ -179,9 +180,10 @@ class SeaNoise:
     never allows."""
     surge_limit_m_s: float
     yaw_rate_limit_rad_s: float
+    roll_rate_limit_rad_s: float = QUIET_ROLL_RATE_RAD_S
 
     @classmethod
-    def from_rest(cls, surge_m_s, yaw_rate_rad_s) -> "SeaNoise":
+    def from_rest(cls, surge_m_s, yaw_rate_rad_s, roll_rate_rad_s=()) -> "SeaNoise":
         """Mean |x| plus 3 standard deviations of the samples at rest, and floors for a calm sea
         (a GPS velocity's noise, a gyro's)."""
         def limit(x, floor):
@@ -189,18 +191,24 @@ class SeaNoise:
             m = math.fsum(x) / len(x)
             sd = math.sqrt(math.fsum((v - m) ** 2 for v in x) / len(x))
             return max(floor, m + 3.0 * sd)
-        return cls(limit(surge_m_s, QUIET_SURGE_M_S), limit(yaw_rate_rad_s, QUIET_YAW_RATE_RAD_S))
+        return cls(limit(surge_m_s, QUIET_SURGE_M_S), limit(yaw_rate_rad_s, QUIET_YAW_RATE_RAD_S),
+                   limit(roll_rate_rad_s, QUIET_ROLL_RATE_RAD_S))
 
-    def quiet(self, surge_m_s, yaw_rate_rad_s, check_surge: bool = True, surge_floor_m_s: float = 0.0) -> bool:
+    def quiet(self, surge_m_s, yaw_rate_rad_s, check_surge: bool = True, surge_floor_m_s: float = 0.0,
+              roll_rate_rad_s=()) -> bool:
         """The windows' means inside the limits (a mean, so one wave does not end a settle).
         ``surge_floor_m_s``: a coasting hull with quadratic drag slows like 1/t and never
-        reaches the sea's noise; a small fraction of the last step's speed is rest enough."""
+        reaches the sea's noise; a small fraction of the last step's speed is rest enough.
+        ``roll_rate_rad_s``: a vehicle with a roll axis (a sub) is at rest once its roll RATE
+        is quiet; its roll angle may stay wherever the last roll step left it (no restoring
+        moment to bring it back is assumed)."""
         if not surge_m_s:
             return False
         mu = abs(math.fsum(surge_m_s) / len(surge_m_s))
         mr = abs(math.fsum(yaw_rate_rad_s) / len(yaw_rate_rad_s))
+        mp = abs(math.fsum(roll_rate_rad_s) / len(roll_rate_rad_s)) if len(roll_rate_rad_s) else 0.0
         return ((mu <= max(self.surge_limit_m_s, surge_floor_m_s) or not check_surge)
-                and mr <= self.yaw_rate_limit_rad_s)
+                and mr <= self.yaw_rate_limit_rad_s and mp <= self.roll_rate_limit_rad_s)
 
 
 @dataclass(frozen=True)
@@ -216,16 +224,31 @@ class LayoutPlan:
     surge_s: float = 20.0             # each surge step at least; then until steady, at most surge_max_s
     surge_max_s: float = 90.0
     yaw_s: float = 8.0
+    # roll (a sub's pilot roll axis: in ArduSub's MANUAL mode, the one the companion drives, a roll
+    # moment straight to the thrusters, no attitude hold): each gain both ways, at rest and at
+    # cruise.  Gains that roll past the frame's righting moment: on the real ArduSub SITL's
+    # Vectored frame 0.1 / 0.2 / 0.4 only heel it to 7 / 17 / 58 deg and hold there (no rate to
+    # identify), 0.7 and 1.0 roll on at 60-94 and 96-121 deg/s
+    roll_gains: tuple[float, ...] = (0.7, 1.0)
+    roll_s: float = 6.0
     settle_min_s: float = 4.0
     settle_max_s: float = 20.0        # a settle's bound; as long as the last surge step took to be steady
     settle_long_s: float = 60.0       # (a slow drive coasts as long as it rises), up to this
     window_s: float = 2.0
 
-    def longest_s(self, n_sweep: int, yaw_tests: int) -> float:
+    def longest_s(self, n_sweep: int, yaw_tests: int, roll_tests: int = 0) -> float:
         """An upper bound of the whole test (every settle at its bound), for the mission's length."""
         settle = self.settle_long_s
         return (self.baseline_s + n_sweep * self.sweep_max_s + settle + len(self.speeds_m_s) * (self.surge_max_s + settle)
-                + yaw_tests * len(self.yaw_gains) * 2 * (self.yaw_s + settle) + 2 * settle + 10.0)
+                + yaw_tests * len(self.yaw_gains) * 2 * (self.yaw_s + settle)
+                + roll_tests * len(self.roll_gains) * 2 * (self.roll_s + settle) + 3 * settle + 10.0)
+
+
+BOAT_SPEEDS_M_S, BOAT_CRUISE_M_S = LayoutPlan.speeds_m_s, LayoutPlan.cruise_m_s
+# a sub is slower than a boat: ArduSub's Vectored frame (the BlueROV2 class) made 0.9 m/s at input
+# gain 0.4 on the real firmware's SITL, and its default mission asks 0.5 m/s
+SUB_SPEEDS_M_S = (0.25, 0.5, 0.75)
+SUB_CRUISE_M_S = 0.5
 
 
 @dataclass
@@ -242,8 +265,9 @@ class LayoutStepTest(_OpenLoopPipeline):
     the init file's patterns.  Rest at neutral (the sea's noise), a doubling sweep on the surge
     pattern, surge steps at the gains that give ``speeds_m_s``, then yaw: by the bow thruster at
     rest, by differential thrust at rest and at cruise, by rudder at cruise only (a rudder turns
-    nothing without way on).  Every step ends in neutral; settles end inside the sea's noise or
-    at their bound."""
+    nothing without way on), then roll where the layout has a roll axis (ArduSub): each gain
+    both ways at rest and at cruise.  Every step ends in neutral; settles end inside the sea's
+    noise (and, with a roll axis, once the roll rate is quiet) or at their bound."""
 
 
     def __init__(self, layout, plan: LayoutPlan = LayoutPlan()):
@@ -261,7 +285,7 @@ class LayoutStepTest(_OpenLoopPipeline):
                           for g in self.sweep]
         self._index = 0
         self._start: float | None = None
-        self._samples: list[tuple[float, float, float]] = []   # (t, u, r) of the current segment
+        self._samples: list[tuple[float, float, float, float]] = []   # (t, u, r, p) of the current segment
         self._last_top_m_s = 0.0                                 # the fastest |u| of the last driven segment
         self._last_rise_s = 0.0                                  # how long the last surge step took to be steady
 
@@ -289,6 +313,20 @@ class LayoutStepTest(_OpenLoopPipeline):
                              _Segment(f"{label} {g:.4f} at {c:.4f}", "yaw", {"surge": c, "yaw": sign * g},
                                       p.yaw_s, p.yaw_s)]
             segs.append(settle())
+        if lay.roll is not None:   # at rest, then at cruise (the speed surge-roll runs at)
+            c = self.cruise_gain
+            for at in (None, c):
+                for g in p.roll_gains:
+                    for sign, label in ((1.0, "roll+"), (-1.0, "roll-")):
+                        name = f"{label} {g:.4f}" + (f" at {at:.4f}" if at is not None else "")
+                        gains = {"roll": sign * g} if at is None else {"surge": at, "roll": sign * g}
+                        if at is not None:
+                            segs.append(_Segment(f"cruise {c:.4f}", "cruise", {"surge": c}, p.settle_min_s,
+                                                 p.settle_max_s))
+                        segs.append(_Segment(name, "roll", gains, p.roll_s, p.roll_s))
+                        if at is None:
+                            segs.append(settle())
+            segs.append(settle())
         return segs
 
     def pwm(self, gains: dict) -> tuple[float, ...]:
@@ -299,14 +337,14 @@ class LayoutStepTest(_OpenLoopPipeline):
         return tuple(PWM_NEUTRAL_US + max(-PWM_HALF_RANGE_US, min(PWM_HALF_RANGE_US, o)) for o in off)
 
     def _finish(self, seg: _Segment) -> None:
-        us = [u for _, u, _ in self._samples]
-        rs = [r for _, _, r in self._samples]
-        if seg.kind in ("sweep", "surge", "yaw", "cruise") and us:
+        us = [u for _, u, _, _ in self._samples]
+        rs = [r for _, _, r, _ in self._samples]
+        if seg.kind in ("sweep", "surge", "yaw", "cruise", "roll") and us:
             self._last_top_m_s = max(abs(u) for u in us)
         if seg.kind == "surge" and self._samples:
             self._last_rise_s = self._samples[-1][0] - self._samples[0][0]
         if seg.kind == "baseline":
-            self.noise = SeaNoise.from_rest(us, rs)
+            self.noise = SeaNoise.from_rest(us, rs, [p for _, _, _, p in self._samples])
         elif seg.kind == "sweep":
             n = max(1, int(len(us) * SWEEP_MEASURE_FRACTION))
             v = math.fsum(us[-n:]) / n if us else 0.0
@@ -331,20 +369,22 @@ class LayoutStepTest(_OpenLoopPipeline):
             # (~1 s): the two windows grow with the step (a quarter of it each), so a first-order
             # rise is judged steady at ~3.4 tau, 97 % of the way, whatever tau is
             w = max(self.plan.window_s, elapsed / 4.0)
-            last = [u for t, u, _ in self._samples if t >= t_end - w]
-            prev = [u for t, u, _ in self._samples if t_end - 2 * w <= t < t_end - w]
+            last = [u for t, u, _, _ in self._samples if t >= t_end - w]
+            prev = [u for t, u, _, _ in self._samples if t_end - 2 * w <= t < t_end - w]
             return bool(last and prev) and sweep_stair_steady(prev, last)
-        win = [(u, r) for t, u, r in self._samples if t >= t_end - self.plan.window_s]
+        win = [(u, r, p) for t, u, r, p in self._samples if t >= t_end - self.plan.window_s]
         noise = self.noise or SeaNoise(QUIET_SURGE_M_S, QUIET_YAW_RATE_RAD_S)
-        return noise.quiet([u for u, _ in win], [r for _, r in win], check_surge=seg.kind == "settle",
-                           surge_floor_m_s=SETTLE_FRACTION * self._last_top_m_s)
+        # with a roll axis, rest is also a quiet roll rate (the roll angle may stay wound up)
+        rolls = [p for _, _, p in win] if self.layout.roll is not None else ()
+        return noise.quiet([u for u, _, _ in win], [r for _, r, _ in win], check_surge=seg.kind == "settle",
+                           surge_floor_m_s=SETTLE_FRACTION * self._last_top_m_s, roll_rate_rad_s=rolls)
 
     def tick(self, nav: NavEstimate, now_s: float, dt: float):
         while self._index < len(self.segments):
             seg = self.segments[self._index]
             if self._start is None:
                 self._start, self._samples = now_s, []
-            self._samples.append((now_s, nav.surge_m_s, nav.yaw_rate_rad_s))
+            self._samples.append((now_s, nav.surge_m_s, nav.yaw_rate_rad_s, nav.roll_rate_rad_s))
             if not self._done(seg, now_s - self._start):
                 return Setpoint(step_name=seg.name, neutral=False), self.pwm(seg.gains), {}
             self._finish(seg)

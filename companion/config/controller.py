@@ -51,6 +51,9 @@ class SmcGains(LoopMeasurement):
     """First-order SMC on a rate (S = x - x_d)."""
     eta: float = number(0.0, 1e4, default=1.0, doc="reaching rate, units of x per s")
     k: float | None = number(0.0, 1e7, default=None, doc="switching gain in output units; default from eta")
+    k_min: float = number(0.0, 1e7, default=0.0,
+                          doc="floor on the switching gain from eta, output units: |eta / b| shrinks when the "
+                              "model's input gain b is overestimated; 0 = none")
     phi: float = number(1e-6, 1e4, default=0.1, doc="boundary-layer width (sat) or alpha (sigmoid)")
     boundary: str = choice(BOUNDARY, default="sat")
     integral_per_s: float = number(0.0, 100.0, default=0.0,

@@ -25,6 +25,19 @@ class CurvePoint:
     tau_s: float = number(0.0, 1e4, default=0.0, doc="that step's time constant (0: the axis's tau)")
 
 
+@dataclass(frozen=True, kw_only=True)
+class StepFit:
+    """One step test's fit, kept in the file beside the means the run uses (not read by it)."""
+    direction: str = choice(("starboard", "port"))
+    gain: float = number(1e-6, 1.0)
+    surge_gain: float = number(0.0, 1.0, default=0.0)
+    e_per_gain: float = number(-1e6, 1e6)
+    tau_s: float = number(0.0, 1e4)
+    r_squared: float = number(-1e6, 1.0, default=0.0)
+    peak_rad_s: float = number(-1e6, 1e6, default=0.0)
+    used: int = integer(0, 1, default=1, doc="1: kept its rate and is in the means; 0: a righting moment stopped it at an angle")
+
+
 LAYOUTS = ("rudder_throttle", "differential", "mains_lateral", "vectored", "throttle_only")
 YAW_BY = ("rudder", "differential", "lateral")
 
@@ -42,7 +55,8 @@ class FirstOrderAxis:
     e_curve: tuple[CurvePoint, ...] = ()
     by: str = choice(YAW_BY + ("",), default="", doc="yaw only: what turns the boat")
     surge_gain: float = number(0.0, 1.0, default=0.0,
-                               doc="yaw only: the surge gain held while yaw was identified (a rudder needs way on)")
+                               doc="yaw or roll: the surge gain held while it was identified (a rudder needs way on)")
+    steps: tuple[StepFit, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,6 +75,7 @@ class IdentifiedVehicle:
     actuators: tuple[IdentifiedActuator, ...]
     surge: FirstOrderAxis
     yaw: FirstOrderAxis | None = None
+    roll: FirstOrderAxis | None = None     # a sub's roll rate (ArduSub's pilot roll axis)
     source: str = text(default="")
     layout: str = choice(LAYOUTS + ("",), default="")
     check: tuple[str, ...] = text(default=())
@@ -103,7 +118,7 @@ def parse_layout(data: dict, file: str | Path) -> VehicleLayout:
         axis = lambda a: None if a is None else LayoutAxis(pattern=a.pattern, by=a.by)  # noqa: E731
         return VehicleLayout(name=v.name, description=v.description, frame=v.frame, model=v.model,
                              layout=v.layout or _guess_layout(v), actuators=v.actuators, surge=axis(v.surge),
-                             yaw=axis(v.yaw), check=v.check, source=v.source)
+                             yaw=axis(v.yaw), roll=axis(v.roll), check=v.check, source=v.source)
     lay = parse_section(VehicleLayout, data, file)
     _check_patterns(lay, file, ("surge", "yaw", "roll"))
     return lay
@@ -134,7 +149,7 @@ def parse_identified(data: dict, file: str | Path) -> IdentifiedVehicle:
         raise ConfigError(file, "surge", "has no identified E yet (a companion init skeleton): run companion "
                                          "steptest and companion identify on it first")
     v = parse_section(IdentifiedVehicle, data, file)
-    _check_patterns(v, file, ("surge", "yaw"))
+    _check_patterns(v, file, ("surge", "yaw", "roll"))
     gains = [p.gain for p in v.surge.e_curve]
     if gains != sorted(gains) or len(set(gains)) != len(gains):
         raise ConfigError(file, "surge.e_curve", f"gains must be ascending and distinct, got {gains}")

@@ -2,7 +2,7 @@
 
 Rate SMC (first order, n = 1): for a rate x with model x_dot = f + b u,
     S = x - x_d,  sigma = S + k_i * integral(S)               (integral optional)
-    u = u_eq - K sign(b) B(sigma),  u_eq = (x_d_dot - f - k_i S) / b,  K = |eta / b| unless given
+    u = u_eq - K sign(b) B(sigma),  u_eq = (x_d_dot - f - k_i S) / b,  K = max(k_min, |eta / b|) unless given
 This is seed 000 eq. (14) (surge, b = 1/(m - X_udot)) and eq. (26) (roll), seed 001
 eq. (30) (b = T_1 (1 - h)), eq. (32) (b = T_2 Y_d + T_3 N_d) and eq. (34) (b = T_4 Y_d + T_5 N_d).
 B is sat(sigma/phi) or sigma/(|sigma| + alpha) (seed 002 eq. (16)).
@@ -63,7 +63,9 @@ def rate_smc(x: float, x_d: float, f: float, b: float, gains: SmcGains, integral
     ki = gains.integral_per_s
     surface = s + ki * integral
     u_eq = (x_d_dot - f - disturbance - ki * s) / b
-    k = gains.k if gains.k is not None else abs(gains.eta / b)
+    # K from eta scales with 1/|b|: an overestimated input gain (E too big) shrinks it, so
+    # ``k_min`` keeps a floor in output units that does not rest on the model
+    k = gains.k if gains.k is not None else max(gains.k_min, abs(gains.eta / b))
     # sign(b): the papers write |eta/b| with b > 0; a negative input gain (seed 001's sway with
     # Y_delta < 0 in our rudder convention) needs the push reversed to keep S S_dot < 0
     u_sw = -k * (1.0 if b > 0 else -1.0) * boundary(surface, gains.phi, gains.boundary)

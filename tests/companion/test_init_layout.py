@@ -128,6 +128,7 @@ def test_settle_is_judged_against_the_sea_at_rest_with_a_floor():
 class _Nav:
     surge_m_s: float = 0.0
     yaw_rate_rad_s: float = 0.0
+    roll_rate_rad_s: float = 0.0
 
 
 class _FirstOrderBoat:
