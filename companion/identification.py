@@ -59,3 +59,24 @@ def fit_rate(t_s: np.ndarray, rate: np.ndarray) -> FirstOrderFit:
     (e, tau), _ = curve_fit(rate_model, t, y, p0=(e0, tau0),
                             bounds=([-np.inf, 1e-4], [np.inf, 1e4]), maxfev=20000)
     return FirstOrderFit(float(e), float(tau), 0.0, *_quality(y, rate_model(t, e, tau)))
+
+
+STEADY_FROM_FRACTION = 1.0 / 3.0
+
+
+def fit_rate_about_mean(t_s: np.ndarray, rate: np.ndarray) -> FirstOrderFit:
+    """Eq. (7) for a rate that swings about its steady value once it has risen (a sub rolling on
+    through its righting moment: slower where the moment opposes the roll, faster past it): E is
+    the mean rate over the step's last two thirds, tau alone is fitted and held under a third of
+    the step.  A free two-parameter fit there can trade a slow tau for a huge E on a rate that
+    happens to grow over the step (a roll that starts against its righting moment)."""
+    t, y = np.asarray(t_s, float), np.asarray(rate, float)
+    late = t >= t[0] + STEADY_FROM_FRACTION * (t[-1] - t[0])
+    e = float(np.mean(y[late]))
+    tau_max = max(2e-4, STEADY_FROM_FRACTION * float(t[-1] - t[0]))
+    target = 0.632 * e
+    idx = np.argmax(y >= target) if e > 0 else np.argmax(y <= target)
+    tau0 = min(max(float(t[idx]), 1e-3), 0.5 * tau_max)
+    (tau,), _ = curve_fit(lambda tt, tau_: rate_model(tt, e, tau_), t, y, p0=(tau0,), bounds=([1e-4], [tau_max]),
+                          maxfev=20000)
+    return FirstOrderFit(e, float(tau), 0.0, *_quality(y, rate_model(t, e, tau)))

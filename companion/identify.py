@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from companion.identification import FirstOrderFit, fit_distance, fit_rate
+from companion.identification import FirstOrderFit, fit_distance, fit_rate, fit_rate_about_mean
 from companion.plot import read_log
 
 
@@ -24,7 +24,7 @@ class StepResult:
     input_gain: float
     fit: FirstOrderFit
     surge_gain: float = 0.0   # yaw / roll steps taken while moving (a rudder's): the surge gain held
-    peak: float = 0.0         # rate steps: the largest rate in the step's direction (rad/s)
+    turned: float = 0.0       # rate steps: the angle turned in the step's direction (rad)
 
     @property
     def e_per_gain(self) -> float:
@@ -60,8 +60,10 @@ def identify_log(path: Path) -> list[StepResult]:
                     ts, first = np.unique(np.round(ts, 4), return_index=True)
                     keep = ts >= 0.0
                     t, r = ts[keep], r[first][keep]
-                out.append(StepResult(f"{axis}_starboard" if sign > 0 else f"{axis}_port", g, fit_rate(t, sign * r), at,
-                                      float(np.max(sign * r)) if len(r) else 0.0))
+                turned = float(np.sum(np.diff(t) * 0.5 * (r[1:] + r[:-1]))) * sign if len(r) > 1 else 0.0
+                # roll swings with the angle about its mean rate (the righting moment): E is that mean
+                fit = fit_rate_about_mean(t, sign * r) if axis == "roll" else fit_rate(t, sign * r)
+                out.append(StepResult(f"{axis}_starboard" if sign > 0 else f"{axis}_port", g, fit, at, turned))
         i = j
     return out
 
@@ -181,16 +183,17 @@ def identified_from_layout(layout, results: list[StepResult]) -> dict:
     return doc
 
 
-# a roll step whose fitted steady rate is under half its peak did not keep rolling: a righting
-# moment (a sub's buoyancy above its weight) stopped it at an angle.  Eq. (7) then fits the
-# angle's settling, not a rate lag (the real ArduSub SITL: gain 0.1 / 0.2 / 0.4 held 7 / 17 /
-# 58 deg with "E" 0.2 rad/s per gain; 0.7 and 1.0 rolled on at 1.8-1.9)
-SUSTAINED_FRACTION = 0.5
+# a roll step that turned the vehicle less than half a revolution did not keep rolling: a
+# righting moment (a sub's buoyancy above its weight) balanced it at an angle, which lies within
+# +-180 deg.  Eq. (7) then fits the angle's settling, not a rate lag (the real ArduSub SITL: gain
+# 0.1 / 0.2 / 0.4 held 7 / 17 / 58 deg with "E" 0.2 rad/s per gain; 0.7 and 1.0 rolled on at
+# 1.8-1.9 rad/s per gain)
+SUSTAINED_TURN_RAD = math.pi
 
 
 def sustained(r: StepResult) -> bool:
-    """A rate step that kept its rate (steady E at least half the peak).  Pure."""
-    return r.fit.gain_e > 0 and r.fit.gain_e >= SUSTAINED_FRACTION * r.peak
+    """A rate step that kept turning (past half a revolution, so no balance held it).  Pure."""
+    return r.fit.gain_e > 0 and r.turned >= SUSTAINED_TURN_RAD
 
 
 def _rate_axis(results: list[StepResult], axis: str, pattern: list[dict]) -> dict | None:
@@ -209,12 +212,13 @@ def _rate_axis(results: list[StepResult], axis: str, pattern: list[dict]) -> dic
             "tau_positive_s": round(mean(stb, lambda r: r.fit.time_constant_s), 3),
             "e_negative_per_gain": mean(port, lambda r: r.e_per_gain),
             "tau_negative_s": round(mean(port, lambda r: r.fit.time_constant_s), 3),
-            "pattern": pattern, "fit_r_squared": round(float(min(r.fit.r_squared for r in stb + port)), 4),
+            # R^2 under 0 (the swing about the mean exceeds the rise the fit explains) is written as 0
+            "pattern": pattern, "fit_r_squared": round(max(0.0, float(min(r.fit.r_squared for r in stb + port))), 4),
             "surge_gain": round(moving[0], 4) if moving else 0.0,
             "steps": [{"direction": r.test.split("_")[1], "gain": round(r.input_gain, 4),
                        "surge_gain": round(r.surge_gain, 4), "e_per_gain": round(r.e_per_gain, 4),
                        "tau_s": round(r.fit.time_constant_s, 3), "r_squared": round(r.fit.r_squared, 4),
-                       "peak_rad_s": round(r.peak, 4), "used": int(sustained(r))}
+                       "turned_rad": round(r.turned, 3), "used": int(sustained(r))}
                       for r in results]}
 
 

@@ -34,7 +34,7 @@ class StepFit:
     e_per_gain: float = number(-1e6, 1e6)
     tau_s: float = number(0.0, 1e4)
     r_squared: float = number(-1e6, 1.0, default=0.0)
-    peak_rad_s: float = number(-1e6, 1e6, default=0.0)
+    turned_rad: float = number(-1e6, 1e6, default=0.0, doc="the angle the step turned in its direction")
     used: int = integer(0, 1, default=1, doc="1: kept its rate and is in the means; 0: a righting moment stopped it at an angle")
 
 

@@ -42,17 +42,20 @@ def in_process_cli(world):
 
 
 def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None, steptest_args=(),
-                      cli=None) -> tuple[Path, dict]:
+                      cli=None, name: str = "boat", before_steptest=None) -> tuple[Path, dict]:
     """init, steptest, identify against the autopilot at ``url``: the identified file and the
-    step test's summary (the sweep, the gains it chose)."""
+    step test's summary (the sweep, the gains it chose).  ``before_steptest``: called between
+    init and steptest (the sub's test waits there for its EKF)."""
     cli = cli or process_cli(env)
-    init = tmp_path / "boat.yaml"
-    assert "layout" in cli(["init", "--connect", url, "--out", str(init), "--name", "boat"], 60)
+    init = tmp_path / f"{name}.yaml"
+    assert "layout" in cli(["init", "--connect", url, "--out", str(init), "--name", name], 60)
+    if before_steptest is not None:
+        before_steptest()
     out = cli(["steptest", "--connect", url, "--vehicle", str(init), "--log", str(tmp_path / "steptest"),
                "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm", "--set-override-timeout",
                "--log-level", "info", *steptest_args], 300)
     summary = json.loads(out.strip().splitlines()[-1])
-    ident = tmp_path / "boat_identified.yaml"
+    ident = tmp_path / f"{name}_identified.yaml"
     summary["table"] = cli(["identify", str(tmp_path / "steptest"), "--vehicle", str(init), "--out", str(ident)], 60)
     return ident, summary
 

@@ -26,12 +26,12 @@ SERIAL1 = 5762 + 10 * INSTANCE
 EKF_POS_HORIZ_ABS, EKF_CONST_POS_MODE = 0x10, 0x80
 
 
-def _wait_ekf_uses_gps(timeout_s: float = 60.0) -> None:
+def _wait_ekf_uses_gps(timeout_s: float = 60.0, serial1: int = SERIAL1) -> None:
     """The companion waits for the EKF's GPS use on boats only (a real sub has no GPS under water);
     the SITL sub has GPS and its speed estimate wanders until the EKF uses it (one run in five
     measured 0.42-0.52 m/s for a 0.5 m/s set-point), so the test waits, on a second link."""
     from pymavlink import mavutil
-    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{SERIAL1}", source_system=250, retries=3)
+    conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{serial1}", source_system=250, retries=3)
     try:
         conn.wait_heartbeat(timeout=10)
         conn.mav.command_long_send(1, 1, 511, 0, 193, 200_000, 0, 0, 0, 0, 0)   # EKF_STATUS_REPORT 5 Hz
@@ -46,6 +46,7 @@ def _wait_ekf_uses_gps(timeout_s: float = 60.0) -> None:
 
 
 def _second_half_mean(c, name, column):
+    """The mean of ``column`` over the second half of mission step ``name`` (the issue's steady figure)."""
     sel = c["step"] == name
     t = c["t_s"][sel]
     tail = t >= t[0] + 0.5 * (t[-1] - t[0])

@@ -1,0 +1,90 @@
+"""ArduSub from nothing against the REAL firmware (``../shared/ardupilot``, ``--model vectored``):
+``companion init -> steptest -> identify -> run`` as a user types them, no hand-written number
+in the vehicle file.  The step test now covers the roll axis (issue 11 item 3); the run is
+``identified_surge_roll`` on the identified file, then on that file with the roll E halved and
+doubled (item 4: a law that cannot run away when E is wrong by a factor of two).
+
+Instance -I 14 (TCP 5900), 5x real time, one boot for the four commands (the firmware part
+takes ~2 min of wall time); skipped with the reason when the firmware is absent."""
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from companion.config.identified import load_identified
+from companion.plot import read_log
+from tests.companion.roundtrip import CLI, identify_by_steps
+from tests.companion.runtime.test_real_firmware import ARDUPILOT, _listening
+from tests.companion.runtime.test_real_firmware_sub import _second_half_mean, _wait_ekf_uses_gps
+from tests.sitl.sitl_process import gcs_env
+
+pytestmark = [pytest.mark.integration, pytest.mark.firmware,
+              pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
+                                 "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
+INSTANCE, SPEEDUP = 14, 5.0
+PORT, SERIAL1 = 5760 + 10 * INSTANCE, 5762 + 10 * INSTANCE
+
+
+def _scaled_roll_e(ident: Path, k: float, out: Path) -> Path:
+    doc = yaml.safe_load(ident.read_text())
+    for key in ("e_positive_per_gain", "e_negative_per_gain"):
+        doc["roll"][key] *= k
+    out.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return out
+
+
+def _run(url: str, vehicle: Path, log: Path, env) -> dict[str, float]:
+    """``default_surge-roll`` on ``vehicle``: the second-half means the issue judges."""
+    r = subprocess.run(CLI + ["run", "--connect", url, "--vehicle", str(vehicle), "--controller",
+                              "identified_surge_roll", "--log", str(log), "--clock", "vehicle", "--speedup",
+                              f"{SPEEDUP:g}", "--arm", "--set-override-timeout"],
+                       capture_output=True, text=True, timeout=180, env=env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    c = read_log(log / "latest" / "companion.csv")
+    return {"surge": _second_half_mean(c, "surge step", "surge_m_s"),
+            "roll": float(np.degrees(_second_half_mean(c, "roll 10 deg/s", "roll_rate_rad_s"))),
+            "stopped": float(np.degrees(_second_half_mean(c, "roll stop", "roll_rate_rad_s")))}
+
+
+def test_ardusub_init_steptest_identify_then_surge_roll_on_the_identified_file(tmp_path):
+    env = gcs_env(tmp_path)
+    with open(tmp_path / "firmware.log", "w") as log:
+        fw = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "sub", "--model", "vectored", "-I", str(INSTANCE),
+                               "--speedup", f"{SPEEDUP:g}", "--workdir", str(tmp_path / "fw")],
+                              stdout=log, stderr=subprocess.STDOUT, env=env)
+        try:
+            deadline = time.monotonic() + 15
+            while not _listening(PORT) and time.monotonic() < deadline and fw.poll() is None:
+                time.sleep(0.05)
+            url = f"tcp:127.0.0.1:{PORT}"
+            ident, summary = identify_by_steps(url, tmp_path, SPEEDUP, env, name="sub",
+                                               before_steptest=lambda: _wait_ekf_uses_gps(serial1=SERIAL1))
+            print(summary["table"], {k: summary[k] for k in ("sweep", "surge_gains", "cruise_gain")})
+            v = load_identified(ident)
+            runs = {1.0: _run(url, ident, tmp_path / "run", env)}
+            for k in (0.5, 2.0):
+                runs[k] = _run(url, _scaled_roll_e(ident, k, tmp_path / f"roll_e_x{k:g}.yaml"),
+                               tmp_path / f"run_x{k:g}", env)
+        finally:
+            fw.send_signal(signal.SIGTERM)
+            try:
+                fw.wait(5)
+            except subprocess.TimeoutExpired:
+                fw.kill()
+                fw.wait()
+    skeleton = yaml.safe_load((tmp_path / "sub.yaml").read_text())
+    assert skeleton["layout"] == "vectored" and "roll" in skeleton and "e_positive_per_gain" not in skeleton["roll"]
+    # identified from the steps alone: a roll axis both ways, from the steps that kept rolling
+    assert v.roll is not None and v.roll.e_positive_per_gain > 0 and v.roll.e_negative_per_gain > 0
+    assert {s.gain for s in v.roll.steps if s.used} == {0.7, 1.0}
+    print({k: {q: round(x, 4) for q, x in r.items()} for k, r in runs.items()})
+    for k, r in runs.items():   # issue 11: surge 0.5 m/s within 3 %, roll rate 10 deg/s within 10 %, and it stops
+        assert abs(r["surge"] - 0.5) <= 0.03 * 0.5, (k, r)
+        assert abs(r["roll"] - 10.0) <= 1.0, (k, r)
+        assert abs(r["stopped"]) <= 1.0, (k, r)
