@@ -200,8 +200,8 @@ class SeaNoise:
         ``surge_floor_m_s``: a coasting hull with quadratic drag slows like 1/t and never
         reaches the sea's noise; a small fraction of the last step's speed is rest enough.
         ``roll_rate_rad_s``: a vehicle with a roll axis (a sub) is at rest once its roll RATE
-        is quiet; its roll angle may stay wherever the last roll step left it (no restoring
-        moment to bring it back is assumed)."""
+        is quiet; its roll angle is not judged (a frame without a righting moment stays wherever
+        the last roll step left it; the real ArduSub SITL's rights itself in ~5 s)."""
         if not surge_m_s:
             return False
         mu = abs(math.fsum(surge_m_s) / len(surge_m_s))
@@ -241,7 +241,8 @@ class LayoutPlan:
         settle = self.settle_long_s
         return (self.baseline_s + n_sweep * self.sweep_max_s + settle + len(self.speeds_m_s) * (self.surge_max_s + settle)
                 + yaw_tests * len(self.yaw_gains) * 2 * (self.yaw_s + settle)
-                + roll_tests * len(self.roll_gains) * 2 * (self.roll_s + settle) + 3 * settle + 10.0)
+                + roll_tests * len(self.roll_gains) * 2 * (self.roll_s + settle) + (3 if roll_tests else 2) * settle
+                + 10.0)
 
 
 BOAT_SPEEDS_M_S, BOAT_CRUISE_M_S = LayoutPlan.speeds_m_s, LayoutPlan.cruise_m_s
