@@ -21,9 +21,9 @@ source: >
   for the identified sub and halves when E is overestimated two-fold; the floor keeps it near the
   identified value.  Measured on the real ArduSub SITL (vectored, 5x, tests/companion/runtime/
   test_real_firmware_sub_identified.py: init -> steptest -> identify -> run, default_surge-roll,
-  second-half means; three runs, two of them with an earlier free eq. (7) fit that put roll E at
-  1.86 rad/s per gain, one with the mean-rate fit identify now makes, 1.94): surge 0.5001-0.5002
-  m/s; roll 9.91-9.95 deg/s, within 0.2 deg/s after the stop; with the file's roll E x0.5:
+  second-half means; four runs, two of them with an earlier free eq. (7) fit that put roll E at
+  1.86 rad/s per gain, two with the mean-rate fit identify now makes, 1.94): surge 0.5001-0.5002
+  m/s; roll 9.89-9.95 deg/s, within 0.2 deg/s after the stop; with the file's roll E x0.5:
   9.98-10.16 deg/s, x2: 9.81-9.85 deg/s, surge and the stop the same.  The bundled stand-in plant (test_sub_roll.py) with E x0.5 / x2 and tau x0.5 / x1.5:
   10.00-10.17 deg/s.  While rolling, the companion's surge (GPS velocity on the heading) reads
   0.54-0.56 m/s: the rolled frame yaws and pitches as it turns (MANUAL holds neither), so heading
