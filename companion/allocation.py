@@ -95,7 +95,7 @@ def _clip(x: float, lo: float, hi: float) -> float:
 
 
 class ForceAllocator:
-    """Pure apart from its model of the actuators' own state (thrust lags), which it returns.
+    """Pure apart from its model of the actuators' own state (thruster and fin lags), which it returns.
 
     The per-tick path is plain Python floats: a boat has 2-6 actuators, and numpy's cost per
     call on vectors that short is most of the work (a 50 Hz loop that sleeps between ticks
@@ -104,7 +104,7 @@ class ForceAllocator:
 
     def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
                  dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0, fast_response_time_s: float = 0.0,
-                 steering_priority: float = 0.5):
+                 steering_priority: float = 0.5, fin_response_time_s: float = 0.0):
         self.vehicle = vehicle
         self.steering_priority = steering_priority
         self.rudder_min_speed_m_s = rudder_min_speed_m_s
@@ -132,14 +132,22 @@ class ForceAllocator:
                 hi.append(a.max_moment_n_m)
         self.b_static = np.array(cols, float).T  # (4, n)
         self.lo, self.hi = np.array(lo), np.array(hi)
-        self.lags = np.array([a.lag_s if a.kind == "thruster" else 0.0 for a in vehicle.actuators])
+        # first-order lags, as the plant has them (sitl/vessel.py actuator_step): thrusters and roll
+        # fins.  The fins' too: their 0.1 s is 5 ticks, and an observer told the fin moment arrives
+        # at once reads the moment still to come as a disturbance (on the AUV rolling through,
+        # -0.48 cos(roll) rad/s^2 with a perfect model: +-1 deg/s on 10 deg/s).  Rudders slew.
+        self.lags = np.array([a.lag_s if a.kind in ("thruster", "roll_moment") else 0.0 for a in vehicle.actuators])
         # below this the thruster stays neutral (0 for rudders and fins, which have no dead band)
         self.dead_zone = np.array([dead_zone * min(h, -l) if k == "thruster" else 0.0
                                    for k, l, h in zip(self.kinds, lo, hi)])
         self.slow = self.lags > response_time_s
-        # the fast thrusters' lead: their lag shortened to fast_response_time_s (0: left as it is)
-        self.lead = np.where(~self.slow & (self.lags > fast_response_time_s) & (fast_response_time_s > 0.0),
-                             self.lags / max(fast_response_time_s, 1e-9), 1.0)
+        # the fast thrusters' lead: their lag shortened to fast_response_time_s (0: left as it is);
+        # the roll fins' to fin_response_time_s (apart: leading a propeller as hard as the fins
+        # would pass its speed loop's GPS noise on to the PWM)
+        fin = np.array([k == "roll_moment" for k in self.kinds], bool)
+        respond = np.where(fin, fin_response_time_s, fast_response_time_s)
+        self.lead = np.where(~self.slow & (self.lags > respond) & (respond > 0.0),
+                             self.lags / np.maximum(respond, 1e-9), 1.0)
         self.static_geometry = "rudder" not in self.kinds
         # the same numbers as floats, for the per-tick path
         self._lo, self._hi = tuple(self.lo.tolist()), tuple(self.hi.tolist())

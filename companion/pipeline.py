@@ -154,7 +154,8 @@ class Pipeline:
                                             controller.station.lateral_weight, controller.station.thruster_dead_zone,
                                             controller.station.rudder_min_speed_m_s,
                                             controller.station.fast_response_time_s,
-                                            controller.station.steering_priority)
+                                            controller.station.steering_priority,
+                                            controller.station.fin_response_time_s)
         self.guide = None   # set-points from the ground station (runtime.operator's PlanGuide) when active
         self.reset()
 

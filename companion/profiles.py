@@ -249,11 +249,21 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         pending, seen = _in_flight("roll_rate", g, applied.get("K", 0.0), internal, dt, flight)
         f = m.roll_terms(phi, p) / m.m44
         d_p = _disturbance("roll_rate", g, p, f + seen / m.m44, internal, dt, obs)
+        # observer_order 2 also estimates d's rate: rolling through, a fin weaker than the file's
+        # leaves d = -(1 - thrust) K / m44, which turns with sin(roll) once a revolution (6 rad/s^2
+        # at 14 % weaker), so d is carried along the horizon at that rate, not held at its value
+        # for the first tick (held: 0.35 deg/s of prediction error, in phase with cos(roll))
+        d_rate = obs.get("roll_rate", (0.0, 0.0))[1]
         for k_n_m in pending:   # Smith predictor: the roll and its rate when this command acts
-            p_dot = m.roll_terms(phi, p) / m.m44 + k_n_m / m.m44 + d_p
-            phi, p = phi + p * dt, p + p_dot * dt
-        if g.law == DOB:
-            f = m.roll_terms(phi, sp.roll_rate_rad_s) / m.m44
+            # the model at the END of each tick, as the observer takes it (f at the newest
+            # measurement): d_p carries the rest of the tick's rate.  At the start instead the
+            # restoring moment's change over a tick is counted twice per tick, 6 times over the
+            # horizon: rolling through at 10 deg/s, +-0.9 deg/s in phase with cos(roll)
+            phi = phi + p * dt
+            p = p + dt * (m.roll_terms(phi, p) / m.m44 + k_n_m / m.m44 + d_p)
+            d_p += d_rate * dt
+        if g.law == DOB:   # the same convention for the tick this command acts over: the model at its end
+            f = m.roll_terms(phi + dt * sp.roll_rate_rad_s, sp.roll_rate_rad_s) / m.m44
         k_cmd, ints["roll_rate"], d = rate_smc(p, sp.roll_rate_rad_s, f, 1.0 / m.m44, g, ints["roll_rate"], dt,
                                                limit=_limit(internal, "K"), disturbance=d_p)
         _diag(diag, "roll_rate", d, sp.roll_rate_rad_s)

@@ -114,6 +114,9 @@ class StationKeeping:
     fast_response_time_s: float = number(0.0, 30.0, default=0.0,
                                          doc="thrusters faster than actuator_time_constant_s but slower than "
                                              "this are led (overdriven) to respond in it; 0 = as they are")
+    fin_response_time_s: float = number(0.0, 30.0, default=0.0,
+                                        doc="roll fins slower than this are led (overdriven) to respond in it; "
+                                            "0 = as they are")
     thruster_dead_zone: float = number(0.0, 0.2, default=0.0,
                                        doc="thrust commands below this share of a thruster's maximum stay neutral: "
                                            "a small command would jump the dead band on every sign change of "

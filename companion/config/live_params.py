@@ -25,8 +25,8 @@ PARAM_ID_CHARS = 16
 SECTIONS = (("surge", "SURGE"), ("sway", "SWAY"), ("yaw_rate", "YAWR"), ("roll_rate", "ROLLR"), ("heading", "HDG"),
             ("station.along", "ALONG"), ("station.lateral", "LATP"), ("station.seed002", "S002"),
             ("station", "STN"), ("guidance", "GUID"))
-NOT_LIVE = {"station": ("actuator_time_constant_s", "fast_response_time_s", "thruster_dead_zone",
-                        "rudder_min_speed_m_s", "lateral_weight", "steering_priority")}
+NOT_LIVE = {"station": ("actuator_time_constant_s", "fast_response_time_s", "fin_response_time_s",
+                        "thruster_dead_zone", "rudder_min_speed_m_s", "lateral_weight", "steering_priority")}
 SHORT = {"observer_bandwidth_rad_s": "OBS_BW", "observer_order": "OBS_ORD", "measurement_filter_s": "FILT_S",
          "integral_per_s": "INT", "reference_time_constant_s": "REF_TC", "gain_per_s": "GAIN",
          "max_yaw_rate_deg_s": "MAX_RATE", "max_speed_m_s": "MAX_SPD", "integral_limit_m_s": "INT_LIM",

@@ -77,3 +77,21 @@ def test_pattern_allocator_for_identified_boats():
     res = PatternAllocator(v).allocate({"surge": 0.25, "yaw": -2.0})
     assert res.pwm_us == (1600.0, 1600.0, 1100.0)
     assert res.limits == {"surge": 0, "yaw": -1}
+
+
+def test_the_auv_fins_lag_is_modelled_and_led_apart_from_the_propeller():
+    """auv_2dof: roll fins 0.1 s, propeller 0.15 s.  The fins' moment arrives through their lag
+    (as the plant's does), so the observers see what acts; fin_response_time_s leads the fins
+    alone: led to one 20 ms tick, a 0.5 N m step is 91 % there after a tick (1 - exp(-0.2) = 18 %
+    unled; the lead is clipped to the fins' 5 N m) and the propeller's 10 N is not overdriven."""
+    import math
+    v = load_vehicle("auv_2dof")
+    tau, dofs = (10.0, 0.0, 0.0, 0.5), ("X", "K")
+    plain, _ = ForceAllocator(v).allocate(tau, dofs, 1.5, ForceAllocator(v).initial_state(), 0.02)
+    assert plain.applied["K"] == pytest.approx(0.5 * (1 - math.exp(-0.2)), rel=1e-6)
+    assert plain.outputs == (pytest.approx(10.0), pytest.approx(0.5))
+    led, _ = ForceAllocator(v, fin_response_time_s=0.02).allocate(tau, dofs, 1.5, ForceAllocator(v).initial_state(),
+                                                                  0.02)
+    assert led.outputs == (pytest.approx(10.0), pytest.approx(5 * 0.5))   # lag / response = 5 on the fins only
+    assert led.applied["K"] == pytest.approx(0.5 * 5 * (1 - math.exp(-0.2)), rel=1e-6)   # 0.45 N m
+    assert led.applied["X"] == pytest.approx(plain.applied["X"])

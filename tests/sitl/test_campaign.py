@@ -79,3 +79,29 @@ def test_the_judging_window_follows_the_waves_as_the_boat_meets_them():
     assert mean_window_s(sea, 0.0, 2.0) == pytest.approx(1.5 * 2 * math.pi / (w + w * w * 2.0 / 9.80665), rel=1e-6)
     assert mean_window_s(sea, 180.0, 9.80665 / w) == 10.0
     assert mean_window_s(EnvironmentConfig()) == 3.0
+
+
+def _reachable_m_s(case) -> float:
+    """The most speed over the ground the case's plant makes at full thrust, heading 0 in its
+    current: thrust = |X_|u|u|| u_r^2 at the water speed u_r."""
+    v = mismatched_plant(load_vehicle("auv_2dof"), case.mass_scale, case.drag_scale, case.thrust_scale)
+    u_r = math.sqrt(v.actuators[0].max_forward_n / -v.damping.x_abs_u_u_kg_m)
+    return u_r + case.current_m_s * math.cos(math.radians(case.current_to_deg))
+
+
+def test_the_auv_campaign_rolls_at_the_rate_asked_and_fails_only_where_its_propeller_cannot():
+    """The first 20 of `sitl evaluate --campaign`'s AUV cases (seed 1; 18 of 20 pass): every roll
+    case within 2 % of 10 deg/s (before the fins' lag was modelled, the observer had a rate and the
+    predictor took the model at the end of each tick: 5 of 10 failed, up to 29 % fast on fins
+    weaker than the file), and the only failures are plants whose propeller at full thrust cannot
+    make the 1.5 m/s against their current (cases 2 and 15 here: 1.34 and 1.42 m/s at most)."""
+    records = run_campaign(["auv_2dof"], 20, seed=1, workers=1)
+    roll = [r for r in records if r["case"]["task"] == "roll"]
+    assert len(roll) == 10
+    assert all(abs(r["metrics"]["roll_rate_deg_s"] / 10.0 - 1.0) <= 0.02 for r in roll), \
+        [round(r["metrics"]["roll_rate_deg_s"], 2) for r in roll]
+    cases = draw_cases("auv_2dof", 20, seed=1)
+    # within the steady band of whichever task: 3 % (roll's surge), 2 % (speed)
+    out_of_thrust = {c.index for c in cases if _reachable_m_s(c) < 1.5 * (0.97 if c.task == "roll" else 0.98)}
+    failed = {r["case"]["index"] for r in records if not r["passed"]}
+    assert failed == out_of_thrust and len(failed) <= 2, (failed, out_of_thrust)

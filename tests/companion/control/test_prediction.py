@@ -25,12 +25,14 @@ def _mean_roll_rate_deg_s(cfg, delay_ticks):
 
 def test_the_predictor_rolls_through_behind_the_delay_where_the_same_law_without_it_cannot():
     cfg = load_controller("auv_surge_roll_robust")
-    assert cfg.roll_rate.prediction_s == pytest.approx(0.14)
+    assert cfg.roll_rate.prediction_s == pytest.approx(0.12)     # 3 ticks each way
     mean, peak = _mean_roll_rate_deg_s(cfg, 3)
-    assert mean == pytest.approx(10.0, rel=0.10) and peak < 15.0, (mean, peak)    # 10.9, 11.3 deg/s
+    # 10.02, 10.03 deg/s: even through the revolution (10.9 and 11.3 before the fins' lag was
+    # modelled and the model taken at the end of each predicted tick)
+    assert mean == pytest.approx(10.0, rel=0.01) and peak < 10.3, (mean, peak)
     blind = replace(cfg, roll_rate=replace(cfg.roll_rate, prediction_s=0.0))
     mean_blind, peak_blind = _mean_roll_rate_deg_s(blind, 3)
-    assert peak_blind > 40.0, (mean_blind, peak_blind)   # it falls over and over: -2.5 mean, 148 deg/s peaks
+    assert peak_blind > 40.0, (mean_blind, peak_blind)   # it falls over and over: 0.1 mean, 107 deg/s peaks
 
 
 def test_the_inputs_in_flight_are_the_last_round_trip_of_applied_inputs():
