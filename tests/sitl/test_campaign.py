@@ -79,3 +79,33 @@ def test_the_judging_window_follows_the_waves_as_the_boat_meets_them():
     assert mean_window_s(sea, 0.0, 2.0) == pytest.approx(1.5 * 2 * math.pi / (w + w * w * 2.0 / 9.80665), rel=1e-6)
     assert mean_window_s(sea, 180.0, 9.80665 / w) == 10.0
     assert mean_window_s(EnvironmentConfig()) == 3.0
+
+
+def _passed(vehicle: str, task: str, n: int, seed: int = 1) -> int:
+    """Cases passed of the first n of ``task`` in ``sitl evaluate --campaign``'s own draw (seed 1)."""
+    cases = [c for c in draw_cases(vehicle, 2 * n, seed) if c.task == task][:n]
+    return sum(run_case(c)["passed"] for c in cases)
+
+
+def test_the_otter_speed_loop_does_not_raise_the_wave_surge(tmp_path, monkeypatch):
+    """The otter's speed loop at eta/phi 0.25 /s against 0.5 /s: on a GPS speed about 1 s late the
+    faster loop pushed with the waves' surge (campaign 200: speed 43 -> 52 of 100).  On the first
+    20 speed cases: 14 pass, 11 at 0.5 /s."""
+    from dataclasses import replace
+
+    import sitl.campaign as campaign
+    from companion.config.controller import CONTROLLER_DIR
+    shipped = _passed("otter", "speed", 20)
+    src = (CONTROLLER_DIR / "otter_surge_heading.yaml").read_text()
+    assert "surge: {law: dob, eta: 0.15, phi: 0.6," in src
+    faster = tmp_path / "otter_faster_surge.yaml"
+    faster.write_text(src.replace("surge: {law: dob, eta: 0.15,", "surge: {law: dob, eta: 0.3,"))
+    monkeypatch.setitem(campaign.VEHICLES, "otter", replace(campaign.VEHICLES["otter"], controller=str(faster)))
+    before = _passed("otter", "speed", 20)
+    assert shipped >= 14 and before <= 12, (shipped, before)
+
+
+def test_the_touristant_rudder_loop_holds_heading_steps_in_the_campaign():
+    """The touristant's yaw-rate loop at eta/phi 0.33 /s (2 /s threw the rate-limited rudder
+    bang-bang in following seas: campaign 200 heading 79 -> 87 of 100): 18 of the first 20."""
+    assert _passed("touristant", "heading", 20) >= 18
