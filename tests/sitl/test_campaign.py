@@ -119,3 +119,25 @@ def test_the_auv_campaign_rolls_at_the_rate_asked_and_fails_only_where_its_prope
     out_of_thrust = {c.index for c in cases if _reachable_m_s(c) < 1.5 * (0.97 if c.task == "roll" else 0.98)}
     failed = {r["case"]["index"] for r in records if not r["passed"]}
     assert failed == out_of_thrust and len(failed) <= 2, (failed, out_of_thrust)
+
+
+def _passed(vehicle: str, task: str, n: int, seed: int = 1) -> int:
+    """Cases passed of the first n of ``task`` in ``sitl evaluate --campaign``'s own draw (seed 1)."""
+    cases = [c for c in draw_cases(vehicle, 2 * n, seed) if c.task == task][:n]
+    return sum(run_case(c)["passed"] for c in cases)
+
+
+def test_the_otter_speed_loop_holds_the_campaigns_speed_steps():
+    """The otter's speed loop at eta/phi 0.25 /s (0.5 /s, on a GPS speed about 1 s late, pushed with
+    the waves' surge): on the first 20 speed cases of seed 1, 15 pass (14 at 0.5 /s; on the first
+    40, 29 against 26)."""
+    from companion.config.controller import CONTROLLER_DIR
+    assert "surge: {law: dob, eta: 0.15, phi: 0.6," in (CONTROLLER_DIR / "otter_surge_heading.yaml").read_text()
+    assert _passed("otter", "speed", 20) >= 15
+
+
+def test_the_touristant_rudder_loop_holds_heading_steps_in_the_campaign():
+    """The touristant's yaw-rate loop at eta/phi 0.33 /s (2 /s threw the rate-limited rudder
+    bang-bang in following seas): 16 of the first 20 heading cases of seed 1 (35 of the first 40,
+    34 at 2 /s)."""
+    assert _passed("touristant", "heading", 20) >= 16
