@@ -8,7 +8,8 @@ source: >
   (eta/phi = 0.25 /s; at 0.5 /s the loop, on a GPS speed that lags the hull by about 1 s, pushed
   with the first-order wave surge instead of against it and raised it (three following-sea
   cases, surge std after 30 s: 0.33-0.45 m/s at 0.5 /s, 0.30-0.42 now, 0.22-0.40 with no
-  feedback): `sitl evaluate --campaign 200` speed 43 -> 52 of 100 cases, seed 1;
+  feedback): `sitl evaluate --campaign 200` speed 43 -> 52 of 100 cases, seed 1 (means over 1.5
+  encounter periods; over two, as the judge now takes them: 66 of 100, the first 40 cases 26 -> 29);
   31 -> 41 of the first 100 of seed 0; 0.17 and 0.1 /s no better, 40 and 38), observer 0.2 rad/s
   (at 0.5 the estimator's lag, taken for a disturbance, rang: 13-20 % overshoot in calm water, now
   2-3 %), a 3 s reference model (2 x 48 N give 3 m/s: a 1 m/s step needs no saturation), no wave

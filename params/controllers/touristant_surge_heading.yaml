@@ -11,7 +11,9 @@ source: >
   drift and the model error; eta 0.2, phi 0.6 (eta/phi = 0.33 /s: at 2 /s, phi 0.1, the rudder,
   30 deg/s and 0.39 kN m at 2 m/s against following-sea yaw moments of 1.2 kN m p95 (seed 0 case 9), went
   bang-bang and held a 2-6 deg mean heading error; `sitl evaluate --campaign 200` heading 79 -> 87,
-  speed 85 -> 82 of 100 cases, seed 1; 76 -> 89 and 75 -> 77 of the first 100 of seed 0).
+  speed 85 -> 82 of 100 cases, seed 1; 76 -> 89 and 75 -> 77 of the first 100 of seed 0; means over
+  1.5 encounter periods; over two, as the judge now takes them: heading 90, speed 86 of 100, the
+  first 40 heading cases 34 -> 35).
   5 m/s wind and 0.2 m waves from 45 or 90 deg either side of the bow: a 30 deg heading step
   settles in 6-8 s with at most 0.13 deg steady error (phi 0.1: 8-10 s, 0.3 deg; the seed law: 31 s
   and never, 1.2-1.3 deg).  In following seas it still broaches when the waves' yaw moment is
