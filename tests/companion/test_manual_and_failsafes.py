@@ -213,7 +213,9 @@ def test_signing_unsigned_overrides_move_nothing_signed_companion_drives(tmp_pat
             deadline = time.monotonic() + 30
             while time.monotonic() < deadline and not driving:
                 m = watcher.recv_match(type="SERVO_OUTPUT_RAW", blocking=True, timeout=1)
-                driving = m is not None and m.servo1_raw > 1600
+                # off neutral, not a peak: at 1 m/s the port thruster holds ~1590 us (above 1600 only
+                # in the first second, which a loaded machine's 20 Hz SERVO_OUTPUT_RAW can miss)
+                driving = m is not None and m.servo1_raw > 1540
         finally:
             out, err = _stop(proc)
             watcher.close()
