@@ -23,6 +23,8 @@ from tests.ports import free_udp_port
 
 pytestmark = pytest.mark.integration
 SPEEDUP = 5.0
+# the loop's watchdog is not under test: a stall of this shared machine must not release the outputs
+NO_WATCHDOG = ("--overrun-periods", "100")
 LAT0, LON0 = 35.0, 139.8
 M_LAT = 1 / 111320.0
 M_LON = 1 / (111320.0 * math.cos(math.radians(LAT0)))
@@ -99,7 +101,7 @@ def test_mavsdk_uploads_the_companion_flies_it_and_picks_up_a_new_upload(tmp_pat
         proc = subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect",
                                  f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--controller",
                                  "mu_asv_station", "--mission", "autopilot", "--arm", "--clock", "vehicle",
-                                 "--speedup", str(SPEEDUP), "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+                                 "--speedup", str(SPEEDUP), *NO_WATCHDOG, "--gcs", f"udpin:127.0.0.1:{gcs_port}",
                                  "--set-override-timeout", "--log", str(tmp_path / "log")],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
         try:
@@ -157,7 +159,7 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gai
         comp = subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect",
                                  f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--controller",
                                  "mu_asv_station", "--mission", "autopilot", "--arm", "--clock", "vehicle",
-                                 "--speedup", str(SPEEDUP), "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+                                 "--speedup", str(SPEEDUP), *NO_WATCHDOG, "--gcs", f"udpin:127.0.0.1:{gcs_port}",
                                  "--set-override-timeout", "--log-level", "info"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
         mp = subprocess.Popen([sys.executable, str(Path(sys.executable).parent / "mavproxy.py"),
@@ -218,7 +220,7 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gai
 def _companion(port, gcs_port, tmp_path, *extra):
     return subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect", f"tcp:127.0.0.1:{port}",
                              "--vehicle", "mu_asv", "--controller", "mu_asv_station", "--arm", "--clock", "vehicle",
-                             "--speedup", str(SPEEDUP), "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+                             "--speedup", str(SPEEDUP), *NO_WATCHDOG, "--gcs", f"udpin:127.0.0.1:{gcs_port}",
                              "--set-override-timeout", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
 
@@ -320,7 +322,8 @@ def test_the_rc_switch_engages_and_disengages_the_companion_bumpless(tmp_path):
                      exit_after_s=200) as sitl:
         proc = subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect",
                                  f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "mu_asv", "--controller", str(ctrl),
-                                 "--arm", "--clock", "vehicle", "--speedup", str(SPEEDUP), "--set-override-timeout",
+                                 "--arm", "--clock", "vehicle", "--speedup", str(SPEEDUP), *NO_WATCHDOG,
+                                 "--set-override-timeout",
                                  "--log", str(tmp_path / "log")],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
         watcher = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.tcp_port}", source_system=250)

@@ -27,7 +27,10 @@ def _companion(url, tmp_path, *extra, vehicle="otter.yaml", controller="tourista
     return subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect", url,
                              "--vehicle", str(VEHICLE_DIR / vehicle), "--controller", controller,
                              "--mission", str(mission), "--arm", "--log", str(tmp_path / "log"),
-                             "--log-level", "info", "--set-override-timeout", *clock, *extra],
+                             "--log-level", "info", "--set-override-timeout", *clock,
+                             # the loop's watchdog is not under test here: a stall of this shared
+                             # machine must not release the outputs mid-test (3 periods = 60 ms)
+                             "--overrun-periods", "100", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

@@ -56,7 +56,10 @@ def test_outputs_neutral_within_1_5_s(tmp_path, how):
         proc = subprocess.Popen([sys.executable, "-m", "companion.cli", "run", "--connect",
                                  f"udpout:127.0.0.1:{proxy.port}", "--vehicle", "otter", "--controller",
                                  "touristant_surge_heading", "--mission", str(mission), "--arm",
-                                 "--set-override-timeout", "--log", str(tmp_path / "log")],
+                                 "--set-override-timeout", "--log", str(tmp_path / "log"),
+                                 # the watchdog is not under test: a 60 ms stall of this loaded machine
+                                 # released the outputs before the kill once (CI, 3 workers on 2 cores)
+                                 "--overrun-periods", "100"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             deadline = time.monotonic() + 40
