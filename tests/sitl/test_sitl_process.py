@@ -122,6 +122,11 @@ def test_fuzz_every_endpoint_then_it_still_answers(sitl):
                     (sitl.pty_path, {"baud": 115200})):
         m = _connect(url, **kw)
         try:
+            # the fuzz may end inside a frame that declares 255 bytes of payload and a signature: where
+            # the parser outlives the fuzz (the serial line, the udpin port) that frame swallows the
+            # next 280 bytes, nine of _param's 32-byte requests, before its CRC fails and the parser
+            # resyncs (CI missed the answer once on a loaded machine).  Flushed as a GCS would.
+            m.write(bytes(300))
             _hello(m)
             assert m.wait_heartbeat(timeout=5), url
             assert _param(m).param_value == 255.0, url
