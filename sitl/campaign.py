@@ -6,10 +6,12 @@ pipeline and estimator behind the SITL's sensor noise and a delayed link, on the
 plant).  Tasks, from the demo's rows:
 
   speed    0 -> cruise from rest, 60 s: overshoot <= 10 %, within 5 % in <= 30 s, steady <= 2 %
-  heading  +30 deg at cruise (after 30 s, the mu_asv 60 s, at cruise), 40 s: overshoot <= 10 %, within 2 deg in <= 20 s, steady <= 1 deg
+  heading  +30 deg at cruise (after 30 s at cruise, the mu_asv 60 s), 40 s: overshoot <= 10 %,
+           within 2 deg in <= 20 s, steady <= 1 deg
   station  hold 120 s bow into the wind (starting so): after 60 s p95 <= 0.5 m and <= 3 deg,
            slow-drive PWM std <= 60 us
-  roll     (the AUV) 10 deg/s roll rate at 1.5 m/s (after 30 s at it), 60 s: steady <= 10 %, surge steady <= 3 %
+  roll     (the AUV) 10 deg/s roll rate at 1.5 m/s (after 30 s at it), 60 s: steady <= 10 %,
+           surge steady <= 3 %
 
 Speed and heading are judged on moving means over 3 s or 2 wave encounter periods (at most
 10 s), whichever is longer (first-order wave motion is not controllable); the steady values are
