@@ -8,7 +8,6 @@ requires; the release, not that timeout, is what must bring the outputs back.
 """
 from __future__ import annotations
 
-import os
 import re
 import signal
 import socket
@@ -48,17 +47,19 @@ _listening = listening_tcp   # the one /proc/net/tcp LISTEN check (smc_tools.bri
 
 
 class Firmware:
-    """``run-sitl rover -I N``: boots once something connects to SERIAL0 (TCP 5760+10N)."""
+    """``run-sitl VEHICLE -I N [EXTRA...]`` (rover by default): boots once something connects to
+    SERIAL0 (TCP 5760+10N)."""
 
-    def __init__(self, tmp_path: Path, instance: int, speedup: float = SPEEDUP):
+    def __init__(self, tmp_path: Path, instance: int, speedup: float = SPEEDUP, vehicle: str = "rover",
+                 extra: tuple[str, ...] = ()):
         self.serial0, self.serial1 = 5760 + 10 * instance, 5762 + 10 * instance
         for port in (self.serial0, self.serial1):
             with socket.socket() as s:
                 if s.connect_ex(("127.0.0.1", port)) == 0:
                     pytest.fail(f"port {port} is already in use: another firmware instance -I {instance} runs")
         self.log = open(tmp_path / f"firmware{instance}.log", "w")
-        self.proc = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "rover", "-I", str(instance), "--speedup",
-                                      str(speedup), "--workdir", str(tmp_path / f"fw{instance}")],
+        self.proc = subprocess.Popen([str(ARDUPILOT / "run-sitl"), vehicle, "-I", str(instance), "--speedup",
+                                      f"{speedup:g}", *extra, "--workdir", str(tmp_path / f"fw{instance}")],
                                      stdout=self.log, stderr=subprocess.STDOUT, env=gcs_env(tmp_path))
         deadline = time.monotonic() + 15
         while time.monotonic() < deadline:  # listening, without connecting (that would start the boot)
@@ -69,6 +70,10 @@ class Firmware:
             time.sleep(0.05)
         self.stop()
         pytest.fail(f"the firmware did not listen on {self.serial0}: {(tmp_path / f'firmware{instance}.log').read_text()}")
+
+    @property
+    def url(self) -> str:
+        return f"tcp:127.0.0.1:{self.serial0}"
 
     def observer(self, timeout_s: float = 20.0):
         """A second MAVLink connection on SERIAL1 (the firmware opens it once it booted)."""

@@ -4,13 +4,11 @@ run`` as a user types them, no hand-written number in the vehicle file.
 
 Skipped with the reason when that folder is absent (a user's fresh clone).  Instances -I 10,
 11 and 13 (TCP 5860, 5870, 5890), each started in a temporary working folder and stopped by its PID;
-8x real time, so each firmware part takes under a minute of wall time.
+5x real time (8x aborted once mid-sweep under the full suite).
 """
 from __future__ import annotations
 
-import socket
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -19,7 +17,7 @@ import yaml
 from companion.config.identified import load_identified
 from companion.plot import read_log
 from tests.companion.roundtrip import CLI, MISSION, identify_by_steps, run_steps
-from tests.companion.runtime.test_real_firmware import ARDUPILOT, Firmware, _listening
+from tests.companion.runtime.test_real_firmware import ARDUPILOT, Firmware
 from tests.sitl.sitl_process import gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
@@ -29,36 +27,9 @@ SPEEDUP = 5.0   # 8x aborted once mid-sweep while the full suite loaded the mach
 HOME_NORTH = "-35.363261,149.165230,584,0"   # run-sitl's home, pointing north: the 30 deg step is to 30 deg
 
 
-class Rover:
-    """``run-sitl rover --model motorboat -I N``; it boots once the companion connects."""
-
-    def __init__(self, tmp_path: Path, instance: int):
-        self.port = 5760 + 10 * instance
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", self.port)) == 0:
-                pytest.fail(f"port {self.port} is already in use: another firmware instance -I {instance} runs")
-        self.log_path = tmp_path / f"firmware{instance}.log"
-        self.log = open(self.log_path, "w")
-        self.proc = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "rover", "--model", "motorboat", "-I", str(instance),
-                                      "--speedup", f"{SPEEDUP:g}", "--home", HOME_NORTH,
-                                      "--workdir", str(tmp_path / f"fw{instance}")],
-                                     stdout=self.log, stderr=subprocess.STDOUT, env=gcs_env(tmp_path))
-        deadline = time.monotonic() + 15
-        while time.monotonic() < deadline:
-            if _listening(self.port):
-                return
-            if self.proc.poll() is not None:
-                break
-            time.sleep(0.05)
-        self.stop()
-        pytest.fail(f"the firmware did not listen on {self.port}: {self.log_path.read_text()}")
-
-    @property
-    def url(self) -> str:
-        return f"tcp:127.0.0.1:{self.port}"
-
-    # stopping and the context manager: the same as the plumbing tests' firmware
-    stop, __enter__, __exit__ = Firmware.stop, Firmware.__enter__, Firmware.__exit__
+def Rover(tmp_path: Path, instance: int) -> Firmware:
+    """``run-sitl rover --model motorboat -I N``, home pointing north; it boots once the companion connects."""
+    return Firmware(tmp_path, instance, SPEEDUP, extra=("--model", "motorboat", "--home", HOME_NORTH))
 
 
 def test_real_motorboat_init_steptest_identify_then_run_meets_the_issue_targets(tmp_path):

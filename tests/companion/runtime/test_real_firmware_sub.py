@@ -4,7 +4,6 @@
 axes.  Instance -I 12 (TCP 5880), 5x; skipped with the reason when the firmware is absent."""
 from __future__ import annotations
 
-import signal
 import subprocess
 import sys
 import time
@@ -14,19 +13,18 @@ import pytest
 import yaml
 
 from companion.plot import read_log
-from tests.companion.runtime.test_real_firmware import ARDUPILOT, _listening
+from tests.companion.runtime.test_real_firmware import ARDUPILOT, Firmware
 from tests.sitl.sitl_process import gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
                                  "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
 CLI = [sys.executable, "-m", "companion.cli"]
-INSTANCE, PORT, SPEEDUP = 12, 5880, 5.0
-SERIAL1 = 5762 + 10 * INSTANCE
+INSTANCE, SPEEDUP = 12, 5.0
 EKF_POS_HORIZ_ABS, EKF_CONST_POS_MODE = 0x10, 0x80
 
 
-def _wait_ekf_uses_gps(timeout_s: float = 60.0, serial1: int = SERIAL1) -> None:
+def _wait_ekf_uses_gps(serial1: int, timeout_s: float = 60.0) -> None:
     """The companion waits for the EKF's GPS use on boats only (a real sub has no GPS under water);
     the SITL sub has GPS and its speed estimate wanders until the EKF uses it (one run in five
     measured 0.42-0.52 m/s for a 0.5 m/s set-point), so the test waits, on a second link."""
@@ -53,36 +51,25 @@ def _second_half_mean(c, name, column):
     return float(np.mean(c[column][sel][tail]))
 
 
+def vectored_sub(tmp_path, instance: int) -> Firmware:
+    """``run-sitl sub --model vectored -I N``; it boots once something connects."""
+    return Firmware(tmp_path, instance, SPEEDUP, vehicle="sub", extra=("--model", "vectored"))
+
+
 def test_ardusub_vectored_init_and_surge_roll_on_the_real_firmware(tmp_path):
     env = gcs_env(tmp_path)
-    log = open(tmp_path / "firmware.log", "w")
-    fw = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "sub", "--model", "vectored", "-I", str(INSTANCE), "--speedup",
-                           f"{SPEEDUP:g}", "--workdir", str(tmp_path / "fw")], stdout=log, stderr=subprocess.STDOUT,
-                          env=env)
-    try:
-        deadline = time.monotonic() + 15
-        while not _listening(PORT) and time.monotonic() < deadline and fw.poll() is None:
-            time.sleep(0.05)
-        url = f"tcp:127.0.0.1:{PORT}"
-        r = subprocess.run(CLI + ["init", "--connect", url, "--out", str(tmp_path / "sub.yaml")], capture_output=True,
-                           text=True, timeout=60, env=env)
+    with vectored_sub(tmp_path, INSTANCE) as fw:
+        r = subprocess.run(CLI + ["init", "--connect", fw.url, "--out", str(tmp_path / "sub.yaml")],
+                           capture_output=True, text=True, timeout=60, env=env)
         assert r.returncode == 0, r.stderr
-        _wait_ekf_uses_gps()
+        _wait_ekf_uses_gps(serial1=fw.serial1)
         doc = yaml.safe_load((tmp_path / "sub.yaml").read_text())
         assert doc["layout"] == "vectored" and [a["servo_function"] for a in doc["actuators"]] == [33, 34]
-        r = subprocess.run(CLI + ["run", "--connect", url, "--vehicle", "auv_2dof", "--controller",
+        r = subprocess.run(CLI + ["run", "--connect", fw.url, "--vehicle", "auv_2dof", "--controller",
                                   "ardusub_vectored_surge_roll", "--log", str(tmp_path / "run"), "--clock", "vehicle",
                                   "--speedup", f"{SPEEDUP:g}", "--arm", "--set-override-timeout"],
                            capture_output=True, text=True, timeout=240, env=env)
         assert r.returncode == 0, r.stderr[-3000:]
-    finally:
-        fw.send_signal(signal.SIGTERM)
-        try:
-            fw.wait(5)
-        except subprocess.TimeoutExpired:
-            fw.kill()
-            fw.wait()
-        log.close()
     c = read_log(tmp_path / "run" / "latest" / "companion.csv")
     surge = _second_half_mean(c, "surge step", "surge_m_s")
     roll = np.degrees(_second_half_mean(c, "roll 10 deg/s", "roll_rate_rad_s"))

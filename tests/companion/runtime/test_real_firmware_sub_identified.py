@@ -8,9 +8,7 @@ Instance -I 14 (TCP 5900), 5x real time, one boot for the four commands (the fir
 takes ~2 min of wall time); skipped with the reason when the firmware is absent."""
 from __future__ import annotations
 
-import signal
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,15 +18,14 @@ import yaml
 from companion.config.identified import load_identified
 from companion.plot import read_log
 from tests.companion.roundtrip import CLI, identify_by_steps
-from tests.companion.runtime.test_real_firmware import ARDUPILOT, _listening
-from tests.companion.runtime.test_real_firmware_sub import _second_half_mean, _wait_ekf_uses_gps
+from tests.companion.runtime.test_real_firmware import ARDUPILOT
+from tests.companion.runtime.test_real_firmware_sub import _second_half_mean, _wait_ekf_uses_gps, vectored_sub
 from tests.sitl.sitl_process import gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
                                  "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
 INSTANCE, SPEEDUP = 14, 5.0
-PORT, SERIAL1 = 5760 + 10 * INSTANCE, 5762 + 10 * INSTANCE
 
 
 def _scaled_roll_e(ident: Path, k: float, out: Path) -> Path:
@@ -54,30 +51,15 @@ def _run(url: str, vehicle: Path, log: Path, env) -> dict[str, float]:
 
 def test_ardusub_init_steptest_identify_then_surge_roll_on_the_identified_file(tmp_path):
     env = gcs_env(tmp_path)
-    with open(tmp_path / "firmware.log", "w") as log:
-        fw = subprocess.Popen([str(ARDUPILOT / "run-sitl"), "sub", "--model", "vectored", "-I", str(INSTANCE),
-                               "--speedup", f"{SPEEDUP:g}", "--workdir", str(tmp_path / "fw")],
-                              stdout=log, stderr=subprocess.STDOUT, env=env)
-        try:
-            deadline = time.monotonic() + 15
-            while not _listening(PORT) and time.monotonic() < deadline and fw.poll() is None:
-                time.sleep(0.05)
-            url = f"tcp:127.0.0.1:{PORT}"
-            ident, summary = identify_by_steps(url, tmp_path, SPEEDUP, env, name="sub",
-                                               before_steptest=lambda: _wait_ekf_uses_gps(serial1=SERIAL1))
-            print(summary["table"], {k: summary[k] for k in ("sweep", "surge_gains", "cruise_gain")})
-            v = load_identified(ident)
-            runs = {1.0: _run(url, ident, tmp_path / "run", env)}
-            for k in (0.5, 2.0):
-                runs[k] = _run(url, _scaled_roll_e(ident, k, tmp_path / f"roll_e_x{k:g}.yaml"),
-                               tmp_path / f"run_x{k:g}", env)
-        finally:
-            fw.send_signal(signal.SIGTERM)
-            try:
-                fw.wait(5)
-            except subprocess.TimeoutExpired:
-                fw.kill()
-                fw.wait()
+    with vectored_sub(tmp_path, INSTANCE) as fw:
+        ident, summary = identify_by_steps(fw.url, tmp_path, SPEEDUP, env, name="sub",
+                                           before_steptest=lambda: _wait_ekf_uses_gps(serial1=fw.serial1))
+        print(summary["table"], {k: summary[k] for k in ("sweep", "surge_gains", "cruise_gain")})
+        v = load_identified(ident)
+        runs = {1.0: _run(fw.url, ident, tmp_path / "run", env)}
+        for k in (0.5, 2.0):
+            runs[k] = _run(fw.url, _scaled_roll_e(ident, k, tmp_path / f"roll_e_x{k:g}.yaml"),
+                           tmp_path / f"run_x{k:g}", env)
     skeleton = yaml.safe_load((tmp_path / "sub.yaml").read_text())
     assert skeleton["layout"] == "vectored" and "roll" in skeleton and "e_positive_per_gain" not in skeleton["roll"]
     # identified from the steps alone: a roll axis both ways, from the steps that kept rolling
