@@ -17,7 +17,7 @@ from pymavlink import mavutil
 
 from companion.plot import read_log
 from tests.companion.sim_world import SimAutopilot
-from tests.sitl.sitl_process import SitlProcess
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess
 
 
 class Observer(threading.Thread):
@@ -113,7 +113,7 @@ def run_mission(tmp_path: Path, *, plant: str, model: str, controller: str, step
                                "--output", output, "--set-override-timeout",
                                # at 10x, 3 periods are 6 ms of wall time: this shared machine's scheduler and disk
                                # hiccups would trip the overrun failsafe; these tests measure control
-                               "--overrun-periods", "100", *extra],
+                               *NO_WATCHDOG, *extra],
                               capture_output=True, text=True, timeout=60 + 3 * total / speedup)
         time.sleep(0.2)
         obs.stop_flag = True

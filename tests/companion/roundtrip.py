@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from smc_tools.demo import report
+from tests.sitl.sitl_process import NO_WATCHDOG
 
 CLI = [sys.executable, "-m", "companion.cli"]
 # a 0 -> 2 m/s speed step, then a 30 deg heading step at that speed (the autopilot starts
@@ -52,7 +53,7 @@ def identify_by_steps(url: str, tmp_path: Path, speedup: float, env=None, stepte
     if before_steptest is not None:
         before_steptest()
     out = cli(["steptest", "--connect", url, "--vehicle", str(init), "--log", str(tmp_path / "steptest"),
-               "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm", "--set-override-timeout",
+               "--clock", "vehicle", "--speedup", f"{speedup:g}", *NO_WATCHDOG, "--arm", "--set-override-timeout",
                "--log-level", "info", *steptest_args], 300)
     summary = json.loads(out.strip().splitlines()[-1])
     ident = tmp_path / f"{name}_identified.yaml"
@@ -67,7 +68,7 @@ def run_steps(url: str, ident: Path, controller: str, tmp_path: Path, speedup: f
     mission = tmp_path / "mission.yaml"
     mission.write_text(MISSION.format(u=speed_m_s, d=step_s))
     cli(["run", "--connect", url, "--vehicle", str(ident), "--controller", controller, "--mission", str(mission),
-         "--log", str(tmp_path / "run"), "--clock", "vehicle", "--speedup", f"{speedup:g}", "--arm",
+         "--log", str(tmp_path / "run"), "--clock", "vehicle", "--speedup", f"{speedup:g}", *NO_WATCHDOG, "--arm",
          "--set-override-timeout"], 120 + 2 * step_s)
     rows = report(tmp_path / "run" / "latest" / "companion.csv", _steps(speed_m_s))
     return {r["quantity"]: r for r in rows}

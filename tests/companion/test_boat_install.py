@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from companion.plot import read_log
-from tests.sitl.sitl_process import SitlProcess
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess
 
 ROOT = Path(__file__).resolve().parents[2]
 # not on the boat: the simulator and its tools, the development and ground-station tools
@@ -66,7 +66,7 @@ def test_the_companion_runs_a_mission_with_only_the_boats_install(tmp_path):
         r = subprocess.run([sys.executable, "-c", BLOCKED_RUN, blocked, "run", "--connect",
                             f"tcp:127.0.0.1:{sitl.tcp_port}", "--vehicle", "otter", "--controller",
                             "otter_surge_heading", "--duration", "20", "--clock", "vehicle", "--speedup", "5",
-                            "--arm", "--set-override-timeout", "--overrun-periods", "100", "--log",
+                            "--arm", "--set-override-timeout", *NO_WATCHDOG, "--log",
                             str(tmp_path / "log")], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout.strip().splitlines()[-1])["stop"] == "duration reached"

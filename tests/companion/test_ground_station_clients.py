@@ -18,13 +18,12 @@ from pymavlink import mavutil
 from companion.config.controller import load_controller
 from companion.config.live_params import table
 from companion.statustext import Reassembly
-from tests.sitl.sitl_process import SitlProcess, gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess, gcs_env
 from tests.ports import free_udp_port
 
 pytestmark = pytest.mark.integration
 SPEEDUP = 5.0
 # the loop's watchdog is not under test: a stall of this shared machine must not release the outputs
-NO_WATCHDOG = ("--overrun-periods", "100")
 LAT0, LON0 = 35.0, 139.8
 M_LAT = 1 / 111320.0
 M_LON = 1 / (111320.0 * math.cos(math.radians(LAT0)))

@@ -14,7 +14,7 @@ from pymavlink import mavutil
 from companion.config.vehicle import VEHICLE_DIR
 from companion.plot import read_log
 from tests.ports import free_udp_port
-from tests.sitl.sitl_process import SitlProcess
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 JS = struct.Struct("<IhBB")
@@ -30,7 +30,7 @@ def _companion(url, tmp_path, *extra, vehicle="otter.yaml", controller="tourista
                              "--log-level", "info", "--set-override-timeout", *clock,
                              # the loop's watchdog is not under test here: a stall of this shared
                              # machine must not release the outputs mid-test (3 periods = 60 ms)
-                             "--overrun-periods", "100", *extra],
+                             *NO_WATCHDOG, *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

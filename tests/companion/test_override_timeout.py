@@ -16,7 +16,7 @@ import pytest
 from pymavlink import mavutil
 
 from tests.companion.udp_proxy import UdpProxy
-from tests.sitl.sitl_process import SitlProcess
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess
 
 pytestmark = pytest.mark.integration
 
@@ -59,7 +59,7 @@ def test_outputs_neutral_within_1_5_s(tmp_path, how):
                                  "--set-override-timeout", "--log", str(tmp_path / "log"),
                                  # the watchdog is not under test: a 60 ms stall of this loaded machine
                                  # released the outputs before the kill once (CI, 3 workers on 2 cores)
-                                 "--overrun-periods", "100"],
+                                 *NO_WATCHDOG],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             deadline = time.monotonic() + 40

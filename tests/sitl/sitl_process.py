@@ -8,6 +8,11 @@ import subprocess
 import sys
 import time
 
+# the companion's overrun watchdog at its widest (100 periods: 400 ms of wall time at 5x), for
+# every companion process whose test is not about the watchdog: a loaded CI on this shared
+# 2-core machine stalls a process for 60 ms now and then (the default at 5x is 15 periods)
+NO_WATCHDOG = ("--overrun-periods", "100")
+
 
 class SitlProcess:
     def __init__(self, *args: str, vehicle: str = "mu_asv", speedup: float = 1.0,

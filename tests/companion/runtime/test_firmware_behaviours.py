@@ -9,7 +9,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from tests.sitl.sitl_process import SitlProcess, gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess, gcs_env
 
 pytestmark = pytest.mark.integration
 COMPANION = [sys.executable, "-m", "companion.cli", "run"]
@@ -36,7 +36,7 @@ def _mission(tmp_path, duration_s=6.0):
 def _run(port, tmp_path, *extra, timeout=90):
     cmd = [*COMPANION, "--connect", f"tcp:127.0.0.1:{port}", "--vehicle", "motorboat",
            "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup", str(SPEEDUP),
-           "--log-level", "info", "--set-override-timeout", *extra]
+           "--log-level", "info", "--set-override-timeout", *NO_WATCHDOG, *extra]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=gcs_env(tmp_path))
 
 
@@ -78,7 +78,7 @@ def test_motorboat_on_47_follows_40_hz_waits_for_the_ekf_drives_and_ends_neutral
         proc = subprocess.Popen([*COMPANION, "--connect", f"tcp:127.0.0.1:{s.tcp_port}", "--vehicle", "motorboat",
                                  "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup",
                                  str(SPEEDUP), "--arm", "--mission", str(_mission(tmp_path)), "--log",
-                                 str(tmp_path / "log"), "--log-level", "info", "--set-override-timeout"],
+                                 str(tmp_path / "log"), "--log-level", "info", "--set-override-timeout", *NO_WATCHDOG],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=gcs_env(tmp_path))
         servo: list[tuple[float, int, int]] = []   # (autopilot s, servo1, servo3)
         exit_fw_s = None

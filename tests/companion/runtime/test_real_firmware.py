@@ -22,7 +22,7 @@ import pytest
 from pymavlink import mavutil
 
 from smc_tools.bridged_firmware import listening_tcp
-from tests.sitl.sitl_process import gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, gcs_env
 
 REPO = Path(__file__).resolve().parents[3]
 
@@ -118,7 +118,7 @@ def _controller(tmp_path):
 def _companion(fw: Firmware, tmp_path: Path, *extra: str) -> list[str]:
     return [*COMPANION, "--connect", f"tcp:127.0.0.1:{fw.serial0}", "--vehicle", "motorboat",
             "--controller", str(_controller(tmp_path)), "--clock", "vehicle", "--speedup", str(SPEEDUP),
-            "--set-override-timeout", "--log-level", "info", *extra]
+            *NO_WATCHDOG, "--set-override-timeout", "--log-level", "info", *extra]
 
 
 def test_explicit_rate_denied_by_the_real_firmware_is_refused_with_the_fix(tmp_path):

@@ -18,7 +18,7 @@ from companion.config.identified import load_identified
 from companion.plot import read_log
 from tests.companion.roundtrip import CLI, MISSION, identify_by_steps, run_steps
 from tests.companion.runtime.test_real_firmware import ARDUPILOT, Firmware
-from tests.sitl.sitl_process import gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
@@ -100,7 +100,7 @@ def _deliberately_wrong_files(tmp_path: Path, ident: Path, env) -> None:
         mission.write_text(MISSION.format(u=2.0, d=30.0))
         r = subprocess.run([*CLI, "run", "--connect", fw.url, "--vehicle", str(flipped), "--controller",
                             "motorboat_identified", "--mission", str(mission), "--log", str(tmp_path / "flipped" / "run"),
-                            "--clock", "vehicle", "--speedup", f"{SPEEDUP:g}", "--arm", "--set-override-timeout"],
+                            "--clock", "vehicle", "--speedup", f"{SPEEDUP:g}", *NO_WATCHDOG, "--arm", "--set-override-timeout"],
                            capture_output=True, text=True, timeout=120, env=env)
     print(r.stderr[-800:])
     assert r.returncode == 4, r.stderr[-2000:]

@@ -14,7 +14,7 @@ import yaml
 
 from companion.plot import read_log
 from tests.companion.runtime.test_real_firmware import ARDUPILOT, Firmware
-from tests.sitl.sitl_process import gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
@@ -67,7 +67,7 @@ def test_ardusub_vectored_init_and_surge_roll_on_the_real_firmware(tmp_path):
         assert doc["layout"] == "vectored" and [a["servo_function"] for a in doc["actuators"]] == [33, 34]
         r = subprocess.run(CLI + ["run", "--connect", fw.url, "--vehicle", "auv_2dof", "--controller",
                                   "ardusub_vectored_surge_roll", "--log", str(tmp_path / "run"), "--clock", "vehicle",
-                                  "--speedup", f"{SPEEDUP:g}", "--arm", "--set-override-timeout"],
+                                  "--speedup", f"{SPEEDUP:g}", *NO_WATCHDOG, "--arm", "--set-override-timeout"],
                            capture_output=True, text=True, timeout=240, env=env)
         assert r.returncode == 0, r.stderr[-3000:]
     c = read_log(tmp_path / "run" / "latest" / "companion.csv")

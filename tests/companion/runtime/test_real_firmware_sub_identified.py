@@ -20,7 +20,7 @@ from companion.plot import read_log
 from tests.companion.roundtrip import CLI, identify_by_steps
 from tests.companion.runtime.test_real_firmware import ARDUPILOT
 from tests.companion.runtime.test_real_firmware_sub import _second_half_mean, _wait_ekf_uses_gps, vectored_sub
-from tests.sitl.sitl_process import gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
@@ -40,7 +40,7 @@ def _run(url: str, vehicle: Path, log: Path, env) -> dict[str, float]:
     """``default_surge-roll`` on ``vehicle``: the second-half means the issue judges."""
     r = subprocess.run(CLI + ["run", "--connect", url, "--vehicle", str(vehicle), "--controller",
                               "identified_surge_roll", "--log", str(log), "--clock", "vehicle", "--speedup",
-                              f"{SPEEDUP:g}", "--arm", "--set-override-timeout"],
+                              f"{SPEEDUP:g}", *NO_WATCHDOG, "--arm", "--set-override-timeout"],
                        capture_output=True, text=True, timeout=180, env=env)
     assert r.returncode == 0, r.stderr[-3000:]
     c = read_log(log / "latest" / "companion.csv")

@@ -9,7 +9,7 @@ import pytest
 from pymavlink import mavutil
 
 from companion.config.vehicle import VEHICLE_DIR
-from tests.sitl.sitl_process import SitlProcess
+from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess
 from tests.ports import free_port
 
 pytestmark = pytest.mark.integration
@@ -19,7 +19,7 @@ COMPANION = [sys.executable, "-m", "companion.cli", "run"]
 def _args(port, tmp_path, *extra):
     return [*COMPANION, "--connect", f"tcp:127.0.0.1:{port}", "--vehicle", str(VEHICLE_DIR / "otter.yaml"),
             "--controller", "touristant_surge_heading", "--clock", "vehicle", "--speedup", "5",
-            "--log", str(tmp_path / "log"), "--set-override-timeout", *extra]
+            "--log", str(tmp_path / "log"), "--set-override-timeout", *NO_WATCHDOG, *extra]
 
 
 def test_refuses_to_start_when_overrides_would_be_dropped(tmp_path):

@@ -12,7 +12,7 @@ import yaml
 
 from smc_tools.bridged_firmware import BridgedFirmware, ardupilot_dir
 from smc_tools.demo import report
-from tests.sitl.sitl_process import gcs_env
+from tests.sitl.sitl_process import NO_WATCHDOG, gcs_env
 
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ardupilot_dir() is None, reason="the real ArduPilot SITL firmware is not here "
@@ -35,7 +35,7 @@ def test_companion_speed_step_and_station_keeping_on_the_real_firmware_through_t
                          env=gcs_env(tmp_path)) as bf:
         r = subprocess.run([sys.executable, "-m", "companion.cli", "run", "--connect", bf.url, "--vehicle", "mu_asv",
                             "--controller", "mu_asv_station", "--mission", str(mission), "--clock", "vehicle",
-                            "--speedup", f"{SPEEDUP:g}", "--arm", "--set-override-timeout", "--log-level", "info", "--log",
+                            "--speedup", f"{SPEEDUP:g}", *NO_WATCHDOG, "--arm", "--set-override-timeout", "--log-level", "info", "--log",
                             str(tmp_path / "run")], capture_output=True, text=True, timeout=400, env=gcs_env(tmp_path))
         stats = bf.stop()
     assert r.returncode == 0 and '"stop": "mission complete"' in r.stdout, r.stderr[-3000:]
