@@ -171,6 +171,49 @@ def _weathervane(st, sp: Setpoint, force_x: float, force_y: float, internal: Con
     return evolve(sp, heading_rad=held)
 
 
+WEATHERVANE_SIGN_HYSTERESIS_N = 1.0   # the along force must pass this the other way before bow and stern swap roles
+
+
+def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float, weather_n: tuple[float, float],
+                             internal: ControlInternal, dt: float, store: dict[str, float]) -> Setpoint:
+    """Weathervaning as the lateral actuator: a hull that pushes sideways only weakly (the mu_asv's
+    bow thruster also yaws it, and its mains serve surge alone) moves sideways by turning its
+    strong along force.  The held heading turns at
+
+        psi_dot = atan2(G Y_pos sgn(X), |X| + F_ref) / T
+
+    with Y_pos the lateral position loop's correction (its PD and switching terms, without the
+    weather it cancels), X the along loop's whole command, G ``weathervane_position_gain``, F_ref
+    ``weathervane_reference_force_n`` and T ``weathervane_time_constant_s``, times
+    min(1, |F_w| / ``weathervane_min_force_n``)^2 with F_w the weather's force (``weather_n``,
+    body frame, what the observers estimate).  It rests only where
+    the lateral loop asks for nothing: on the point, with the bow (or the stern, sgn(X)) where the
+    weather needs no force across it, i.e. integral action on the lateral error through the
+    heading, the lateral velocity in Y_pos its damping.  Turning towards the weather's force
+    itself (``weathervane_law: weather``) instead rests where that force is balanced, wherever the
+    boat has drifted to, and below its threshold not at all: across a 0.1 m/s current p95 4.4 m.
+    sgn(X): whichever end the drive already pushes towards takes the weather (the swap needs the
+    along force past WEATHERVANE_SIGN_HYSTERESIS_N the other way), so a current from astern is held
+    stern-on rather than turned through beam-on."""
+    fx = _filtered("weather_x", along_n, WEATHER_FORCE_FILTER_S, internal, dt, store)
+    fy = _filtered("weather_y", st.weathervane_position_gain * lateral_n, WEATHER_FORCE_FILTER_S, internal, dt, store)
+    step = float(sp.step_index)
+    same_step = internal.filtered.get("weather_step") == step
+    held = internal.filtered.get("weather_heading") if same_step else None
+    held = sp.heading_rad if held is None else held
+    sign = internal.filtered.get("weather_sign", 1.0) if same_step else 1.0
+    if fx * sign < -WEATHERVANE_SIGN_HYSTERESIS_N:
+        sign = -sign
+    # in light weather the heading matters little and the lateral loop's correction is mostly GPS
+    # noise: integrated at full rate it walked the calm-water heading 50-180 deg in 150 s
+    weather = _filtered("weather_f", math.hypot(*weather_n), WEATHER_FORCE_FILTER_S, internal, dt, store)
+    authority = min(1.0, weather / st.weathervane_min_force_n) ** 2 if st.weathervane_min_force_n > 0.0 else 1.0
+    rate = authority * math.atan2(sign * fy, abs(fx) + st.weathervane_reference_force_n) / st.weathervane_time_constant_s
+    held = wrap_pi(held + dt * rate)
+    store["weather_heading"], store["weather_step"], store["weather_sign"] = held, step, sign
+    return evolve(sp, heading_rad=held)
+
+
 def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     u, v, r = nav.surge_m_s, nav.sway_m_s, nav.yaw_rate_rad_s
     ints = dict(internal.integrals)
@@ -206,7 +249,12 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         _diag(diag, "lateral", d)
         diag["lateral_d"] = d_y
         dofs += ["X", "Y"]
-        if cfg.station.weathervane_time_constant_s > 0.0:   # the force that cancels the weather
+        if cfg.station.weathervane_time_constant_s > 0.0 and cfg.station.weathervane_law == "position":
+            # the lateral loop's own correction: its command less the weather force it cancels
+            sp = _weathervane_on_position(cfg.station, sp, x_cmd, y_cmd + d_y / m.t2, (m.m11 * d_x, d_y / m.t2),
+                                          internal, dt, filt)
+            diag["weather_heading"] = sp.heading_rad
+        elif cfg.station.weathervane_time_constant_s > 0.0:   # the force that cancels the weather
             sp = _weathervane(cfg.station, sp, -m.m11 * d_x, -d_y / m.t2, internal, dt, filt)
             diag["weather_heading"] = sp.heading_rad
     elif sp.surge_m_s is not None:

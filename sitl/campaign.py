@@ -13,9 +13,10 @@ plant).  Tasks, from the demo's rows:
   roll     (the AUV) 10 deg/s roll rate at 1.5 m/s (after 30 s at it), 60 s: steady <= 10 %,
            surge steady <= 3 %
 
-Speed and heading are judged on moving means over 3 s or 2 wave encounter periods (at most
-10 s), whichever is longer (first-order wave motion is not controllable); the steady values are
-means over the last 25 %.  Random draws per case (seeded by the case
+Speed and heading (the station's heading too, against the heading the companion holds, its
+raw p95 recorded beside it) are judged on moving means over 3 s or 2 wave encounter periods (at
+most 10 s), whichever is longer (first-order wave motion is not controllable); the station's
+position raw; the steady values are means over the last 25 %.  Random draws per case (seeded by the case
 number, so a case is the same whatever runs beside it): wind 0-12 m/s from any bearing with
 gusts (std 10 % of the wind), Hs 0-0.5 m from the wind, current 0-0.5 m/s towards any bearing,
 mass +-20 %, drag +-30 %, thrust +-15 % (the plant differs, the companion's file does not),
@@ -194,8 +195,8 @@ def run_case(case: Case) -> dict:
     if not np.all(np.isfinite(tr.state)):
         return {**rec, "passed": False, "diverged": "the state is not finite"}
     final = steps[-1]
-    n = max(1, int(round(mean_window_s(sea, float(final.get("heading_deg") or 0.0), spec.cruise_m_s)
-                         * cfg.rate_hz)))
+    speed = 0.0 if case.task == "station" else spec.cruise_m_s     # holding station the boat meets the waves at rest
+    n = max(1, int(round(mean_window_s(sea, float(final.get("heading_deg") or 0.0), speed) * cfg.rate_hz)))
     metrics, checks = _judge(case, spec, judged_step(tr, len(steps) - 1), n, model)
     return {**rec, "metrics": metrics, "checks": checks, "passed": all(checks.values())}
 
@@ -231,12 +232,19 @@ def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[d
     sp = tr.setpoints[0]
     x = tr.state[keep]
     # against the heading the companion holds: the step's, or its weathervane heading
-    held = np.array([d.get("weather_heading", math.radians(case.wind_from_deg)) for d in tr.diagnostics])[keep]
-    herr = (x[:, 2] - held + math.pi) % (2 * math.pi) - math.pi
-    hm = hold_metrics(x[:, 0] - sp.hold_north_m, x[:, 1] - sp.hold_east_m, herr)
+    held = np.array([d.get("weather_heading", math.radians(case.wind_from_deg)) for d in tr.diagnostics])
+    herr = (tr.state[:, 2] - held + math.pi) % (2 * math.pi) - math.pi
+    # the heading as the speed and heading tasks judge it: its moving mean over two wave periods.
+    # Off the waves (a weathervane turned towards a current) a 2 m board yaws several degrees at
+    # the wave frequency, which no thruster loop should chase (DP systems filter it out: Fossen,
+    # Handbook of Marine Craft Hydrodynamics and Motion Control, 2011, ch. 11.3); the raw p95 is
+    # recorded beside it.  The position is judged raw: its errors are slow drift, not wave motion
+    hm = hold_metrics(x[:, 0] - sp.hold_north_m, x[:, 1] - sp.hold_east_m, moving_mean(herr, n)[keep])
+    raw_deg = float(np.percentile(np.degrees(np.abs(herr[keep])), 95))
     slow = [i for i, a in enumerate(model.actuators) if a.kind == "thruster" and a.lag_s > 1.0]
     std = float(np.max(np.std(tr.pwm[keep][:, slow], axis=0))) if slow else 0.0
-    met = {"p95_m": hm["p95_distance_m"], "p95_deg": hm["p95_heading_err_deg"], "slow_pwm_std_us": std}
+    met = {"p95_m": hm["p95_distance_m"], "p95_deg": hm["p95_heading_err_deg"], "p95_deg_raw": raw_deg,
+           "slow_pwm_std_us": std}
     return met, {"position": hm["p95_distance_m"] <= 0.5, "heading": hm["p95_heading_err_deg"] <= 3.0,
                  "pwm_std": std <= 60.0}
 

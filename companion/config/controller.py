@@ -128,8 +128,20 @@ class StationKeeping:
                                                 doc="station keeping with the bow along the force the position "
                                                     "loops need (low-passed over this); 0 = hold the step's heading")
     weathervane_min_force_n: float = number(0.0, 1e5, default=5.0,
-                                            doc="while the needed force across the step's heading is below "
-                                                "this, the step's heading stays")
+                                            doc="weather law: while the needed force across the "
+                                                "step's heading is below this, the step's heading stays; "
+                                                "position law: the weather's force at which the turn has its "
+                                                "full rate (less weather turns it by (F / this)^2)")
+    weathervane_law: str = choice(("weather", "position"), default="weather",
+                                  doc="weather: the bow turns towards the force that cancels the observers' "
+                                      "estimates; position: it turns until the lateral position loop asks "
+                                      "for no force (the heading is the lateral actuator; see profiles.py)")
+    weathervane_position_gain: float = number(0.0, 1000.0, default=8.0,
+                                              doc="weathervane_law position: the lateral position loop's force "
+                                                  "is taken this many times over against the along force")
+    weathervane_reference_force_n: float = number(0.1, 1e5, default=5.0,
+                                                  doc="weathervane_law position: added to the along force, so "
+                                                      "that with little along force the turn stays gentle")
     rudder_min_speed_m_s: float = number(0.0, 20.0, default=1.0,
                                          doc="the allocator takes a rudder's effect (lift ~ u|u|) at no less than "
                                              "this speed: nearly stopped, dividing a moment by u^2 would throw the "

@@ -30,12 +30,20 @@ source: >
   set, no predictor: 0.58-0.75 m, 1.7-2.2 deg).  A prediction of the whole round trip (0.24-0.3 s)
   costs the campaign's steps 4 passes of 24 (the plant differs from the model it predicts with).
   A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.
-  Weathervaning (weathervane_time_constant_s 20 s): the bow thruster cannot hold the hull across a
-  current (0.4 m/s on the beam: p95 55 m on a fixed heading), so once the force that cancels the
-  observers' estimates has more than 5 N across the bow, the held heading turns towards it at
-  (its angle off the bow) / 20 s (p95 4.3 m over the first 150 s, the bow 89 deg round; beam-on to
-  10 m/s wind over MAVLink: worst 5.2 m, then 1.9 m).  10 s rang (+-30 deg); pointing the bow
-  straight at the force is unstable on this long hull.
+  Weathervaning, the heading as the lateral actuator (weathervane_law position, see
+  profiles._weathervane_on_position): the bow thruster cannot hold the hull across a current (0.4
+  m/s on the beam: p95 55 m on a fixed heading) and the mains serve surge alone, so sideways the
+  hull moves only by turning its along force.  The held heading turns at
+  atan2(8 Y_pos, |X| + 5 N) / 20 s, Y_pos the lateral loop's correction, until that loop asks for
+  nothing: on the point, the bow where the weather needs no force across it; scaled by
+  (weather force / 5 N)^2 below 5 N (weathervane_min_force_n), so that in calm water GPS noise
+  does not walk the heading (at full rate it went 50-180 deg round in 150 s; now 0.4-1.8 deg).
+  The former law turned towards the weather's force once more than 5 N of it was across the bow:
+  it rested wherever that force was balanced, however far the boat had drifted, and under 5 N
+  not at all (across a 0.1 m/s current p95 4.4 m, now 0.34 m; beam-on to 10 m/s wind 2.2-2.5 m,
+  now 0.33-1.1 m over seeds 1-3).  Of the gains, 8 / 5 N / 20 s passed the most of the campaign's
+  first 30 station cases on seeds 1 and 2 (G 4 or 12-16, F_ref 2.5-3 or 10, T 15 or 30: fewer; a
+  faster turn costs the heading, a slower one the position).
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
@@ -48,6 +56,9 @@ station:
   actuator_time_constant_s: 2.0
   fast_response_time_s: 0.15
   weathervane_time_constant_s: 20.0
+  weathervane_law: position
+  weathervane_position_gain: 8.0
+  weathervane_reference_force_n: 5.0
   thruster_dead_zone: 0.02
   lateral_weight: 0.05
 safety: {on_cannot_hold: into_wind}

@@ -48,6 +48,8 @@ def test_auv_surge_while_roll_rate_is_held(tmp_path):
 
 
 def _hold(run, skip_s=30.0):
+    """Distance from the hold point, the heading error against the heading the companion holds
+    (its weathervane turns it: the log's ``heading_sp``) and that held heading, each after ``skip_s``."""
     t, n = run.truth_in("hold", "north", skip_s)
     _, e = run.truth_in("hold", "east", skip_s)
     _, h = run.truth_in("hold", "heading", skip_s)
@@ -55,8 +57,10 @@ def _hold(run, skip_s=30.0):
     i0 = np.searchsorted(run.truth["t"], a)
     point = (run.truth["north"][i0], run.truth["east"][i0])
     d = np.hypot(n - point[0], e - point[1])
-    herr = np.degrees(np.abs((h + math.pi) % (2 * math.pi) - math.pi))
-    return d, herr
+    in_hold = run.log["step"] == "hold"
+    held = np.interp(t + a, run.log["t_s"][in_hold], np.unwrap(run.log["heading_sp"][in_hold].astype(float)))
+    herr = np.degrees(np.abs((h - held + math.pi) % (2 * math.pi) - math.pi))
+    return d, herr, np.degrees((held + math.pi) % (2 * math.pi) - math.pi)
 
 
 STATION = [{"name": "hold", "duration_s": 150, "hold": "here", "heading_deg": 0}]
@@ -68,11 +72,13 @@ def _station_keeping(tmp_path, plant: str, label: str, metres: float, degrees: f
     run = run_mission(tmp_path, plant=plant, model=f"{VEH}/mu_asv.yaml", controller="mu_asv_station",
                       steps=STATION, sitl_args=SEA)
     assert run.returncode == 0, run.stderr
-    d, herr = _hold(run)
+    d, herr, held_deg = _hold(run)
     print(f"{label}: within {metres:g} m", np.mean(d <= metres), "p95 m", np.percentile(d, 95),
-          f"within {degrees:g} deg", np.mean(herr <= degrees), "p95 deg", np.percentile(herr, 95))
+          f"within {degrees:g} deg", np.mean(herr <= degrees), "p95 deg", np.percentile(herr, 95),
+          "held heading", held_deg.min(), "..", held_deg.max())
     assert np.mean(d <= metres) >= 0.95, np.percentile(d, 95)
     assert np.mean(herr <= degrees) >= 0.95, np.percentile(herr, 95)
+    assert np.max(np.abs(held_deg)) <= 15.0, held_deg   # the bow stays to the weather (wind from 0 deg)
 
 
 def test_mu_asv_station_keeping_in_wind_and_waves(tmp_path):
@@ -124,7 +130,7 @@ def test_tuned_seed002_dps_runs_on_the_identified_boat_and_beats_ga1(tmp_path):
                           steps=[{"name": "hold", "duration_s": 120, "hold": "here", "heading_deg": 0}],
                           sitl_args=SEA)
         assert run.returncode == 0, run.stderr
-        d, herr = _hold(run)
+        d, herr, _ = _hold(run)
         p95[name] = (np.percentile(d, 95), np.percentile(herr, 95))
     print("seed 002 DPS p95 (m, deg):", p95)
     tuned, ga1 = p95["mu_asv_tuned"], p95["mu_asv_ga1"]

@@ -87,14 +87,14 @@ def test_beam_on_to_a_wind_it_cannot_hold_it_says_so_and_turns_into_the_wind(tmp
 
 
 def test_beam_on_with_weathervaning_it_turns_into_the_wind_by_itself(tmp_path):
-    """The shipped mu_asv_station weathervanes: the cross force passes 5 N, the bow turns into the wind
-    before the drift reaches the monitor's 5 m, and the boat holds."""
+    """The shipped mu_asv_station weathervanes: the drift makes the lateral loop ask for force, the
+    bow turns into the wind before the drift reaches the monitor's 5 m, and the boat holds."""
     run = run_mission(tmp_path, plant="mu_asv", model="mu_asv", controller="mu_asv_station", steps=BEAM_ON,
                       sitl_args=("--wind", "10,0"))
     assert run.returncode == 0, run.stderr
     t, d, hdg = _drift(run.log)
     tail = t > t[-1] - 30.0
     print(f"worst {d.max():.1f} m, last 30 s p95 {np.percentile(d[tail], 95):.2f} m")
-    assert d.max() < 8.0                                                      # measured 5.2 m
+    assert d.max() < 7.0                                                      # measured 4.8 m
     assert np.percentile(np.abs((hdg[tail] + 180) % 360 - 180), 95) < 30.0   # bow to the wind (from 0 deg)
-    assert np.percentile(d[tail], 95) < 3.0                                   # measured 1.9 m
+    assert np.percentile(d[tail], 95) < 1.0          # measured 0.33 m (weather law: 1.9 m)

@@ -90,7 +90,8 @@ def test_station_keeping_under_loss_and_delay(seed):
     """A lossy radio: 20 % of the frames lost each way, 100 ms late, mu_asv holding station in 10
     m/s wind and 0.3 m waves for 150 s.  Judged as the demo and the campaign judge a hold, after
     HOLD_SETTLE_S (60 s: the 13.6 s drive needs a minute), against the plant's true position: p95
-    within the nominal 1 m / 5 deg (seeds 1-3, 7, 8 measured 0.19-0.74 m, 1.5-2.0 deg), and the
+    within the nominal 1 m / 5 deg of the point and the held heading (which stays within 15 deg of
+    the wind), and the
     companion never let go.  Replaces the run over a lossy UDP proxy at 5x, whose machine stalls
     made one run in three or four 2-3.75 m off."""
     env = EnvironmentConfig(wind_speed_m_s=10.0, wind_from_deg=0.0, wave_hs_m=0.3)
@@ -100,14 +101,20 @@ def test_station_keeping_under_loss_and_delay(seed):
     w.loss, w.delay_s = 0.20, 0.100
     stats = w.run(150.0)
     t0 = w.t_start
-    x = np.array([s for t, s in w.truth if t > t0 + HOLD_SETTLE_S])
+    judged = [(t, s) for t, s in w.truth if t > t0 + HOLD_SETTLE_S]
+    x = np.array([s for _, s in judged])
     start = next(s for t, s in w.truth if t >= t0)
     d = np.hypot(x[:, NORTH] - start[NORTH], x[:, EAST] - start[EAST])
-    h = np.degrees(np.abs((x[:, HEADING] + math.pi) % (2 * math.pi) - math.pi))
+    # against the heading the companion holds (its weathervane turns it), the tick before each sample
+    ticks = [(r.t_s, r.diag["heading_sp"]) for r in w.records if "heading_sp" in r.diag]
+    held = np.interp([t for t, _ in judged], [t for t, _ in ticks], np.unwrap([h for _, h in ticks]))
+    h = np.degrees(np.abs((x[:, HEADING] - held + math.pi) % (2 * math.pi) - math.pi))
+    held_deg = np.degrees((held + math.pi) % (2 * math.pi) - math.pi)
     print(f"lossy link: {w.lost} lost of {w.lost + w.passed}; p95 {np.percentile(d, 95):.2f} m, "
-          f"{np.percentile(h, 95):.1f} deg; {stats['ticks']} ticks")
+          f"{np.percentile(h, 95):.1f} deg; held {held_deg.min():.1f} .. {held_deg.max():.1f} deg; {stats['ticks']} ticks")
     assert 0.18 < w.lost / (w.lost + w.passed) < 0.22
     assert np.percentile(d, 95) <= 1.0 and np.percentile(h, 95) <= 5.0
+    assert np.max(np.abs(held_deg)) <= 15.0          # the bow stays to the weather (wind from 0 deg)
     assert all(r.safety == State.ACTIVE for r in w.records if r.t_s > t0 + 5.0)
 
 

@@ -81,6 +81,28 @@ def test_the_judging_window_follows_the_waves_as_the_boat_meets_them():
     assert mean_window_s(EnvironmentConfig()) == 3.0
 
 
+def test_station_heading_is_judged_on_its_mean_over_two_wave_periods_and_the_raw_figure_recorded():
+    """Holding station off the waves a 2 m board yaws at the wave period; like the speed and heading
+    steps, the hold's heading is judged on its moving mean (the raw p95 recorded beside it), the
+    position raw.  A synthetic hold: on the point, the heading swinging +-6 deg at Tp 3.2 s."""
+    from dataclasses import replace
+    import numpy as np
+    from companion.guidance import Setpoint
+    from sitl import campaign
+    from sitl.closed_loop import Trace
+    case = replace(next(c for c in draw_cases("mu_asv", 3) if c.task == "station"), wind_from_deg=0.0)
+    t = np.arange(0.0, 120.0, 0.02)
+    state = np.zeros((len(t), 8))
+    state[:, 2] = np.radians(6.0) * np.sin(2 * np.pi * t / 3.2)
+    pwm = np.full((len(t), 3), 1500.0)
+    sp = Setpoint(step_index=0, hold_north_m=0.0, hold_east_m=0.0, heading_rad=0.0)
+    tr = Trace(t, state, pwm, [sp] * len(t), [{"weather_heading": 0.0}] * len(t))
+    n = int(round(2 * 3.2 * 50))          # two wave periods of ticks, as run_case takes them at rest
+    met, checks = campaign._judge(case, campaign.VEHICLES["mu_asv"], tr, n, load_vehicle("mu_asv"))
+    assert met["p95_deg_raw"] == pytest.approx(6.0 * np.sin(np.radians(0.95 * 90.0)), abs=0.1)   # p95 of |sin|
+    assert met["p95_deg"] < 0.1 and checks["heading"] and met["p95_m"] == 0.0
+
+
 def test_a_step_under_way_is_judged_after_a_lead_in_at_cruise():
     """The heading step starts from a boat at cruise, its drive trimmed (the mu_asv's 13.6 s
     drive: 60 s), and only the step is judged (in calm water it then meets the targets)."""

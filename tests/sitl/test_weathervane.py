@@ -1,6 +1,8 @@
 """Station keeping across a current (lockstep, seeded): the mu_asv's only lateral force is a bow
-thruster that also yaws it, so held on a fixed heading it is swept away; weathervaning (the bow
-along the force that cancels the observers' estimates) holds it."""
+thruster that also yaws it, so held on a fixed heading it is swept away; weathervaning (the
+heading turned until the lateral position loop asks for no force: ``weathervane_law: position``)
+holds it, also across a current too weak for the former law (the bow along the force that
+cancels the observers' estimates, once 5 N of it is across the bow) to turn at all."""
 import math
 from dataclasses import replace
 
@@ -17,10 +19,10 @@ HOLD = parse_mission({"name": "hold", "steps": [{"name": "hold", "duration_s": 1
 BEAM_CURRENT = EnvironmentConfig(current_speed_m_s=0.4, current_to_deg=90.0, wind_speed_m_s=3.0, wave_hs_m=0.1)
 
 
-def _hold(cfg):
+def _hold(cfg, sea=BEAM_CURRENT, seed=1):
     v = load_vehicle("mu_asv")
-    tr = run_closed_loop(v, v, cfg, HOLD, BEAM_CURRENT, seed=1, sensors=SensorNoise(),
-                         link=LinkImpairment(delay_ticks=2, seed=1))
+    tr = run_closed_loop(v, v, cfg, HOLD, sea, seed=seed, sensors=SensorNoise(),
+                         link=LinkImpairment(delay_ticks=2, seed=seed))
     sp, keep = tr.setpoints[0], tr.t > 60.0
     d = np.hypot(tr.state[keep, 0] - sp.hold_north_m, tr.state[keep, 1] - sp.hold_east_m)
     return float(np.percentile(d, 95)), math.degrees(float(np.median(tr.state[keep, 2])))
@@ -30,6 +32,49 @@ def test_weathervaning_holds_station_across_a_current_a_fixed_heading_cannot():
     cfg = load_controller("mu_asv_station")
     on_m, on_heading = _hold(cfg)
     off_m, _ = _hold(replace(cfg, station=replace(cfg.station, weathervane_time_constant_s=0.0)))
-    assert on_m < 6.0, on_m                     # measured 4.3 m (the drift before the bow has turned)
+    assert on_m < 2.0, on_m                     # measured 1.2 m (the drift before the bow has turned)
     assert off_m > 20.0, off_m                  # measured 56 m: swept away
     assert abs(on_heading + 90.0) < 20.0, on_heading   # bow west, into the current setting east
+
+
+def _law(cfg, law: str):
+    return replace(cfg, station=replace(cfg.station, weathervane_law=law))
+
+
+def test_a_weak_current_across_the_hull_turns_the_bow_the_weather_law_never_did():
+    """0.1 m/s on the beam, no wind: under 5 N across the bow, so the former law never turned and
+    the boat sat 6-7 m down-current; the position law turns the bow into it and holds."""
+    cfg = load_controller("mu_asv_station")
+    weak = EnvironmentConfig(current_speed_m_s=0.1, current_to_deg=90.0)
+    for seed in (1, 2):
+        on_m, on_heading = _hold(cfg, weak, seed)
+        old_m, old_heading = _hold(_law(cfg, "weather"), weak, seed)
+        print(f"seed {seed}: position law p95 {on_m:.2f} m, bow {on_heading:.0f} deg; weather law {old_m:.2f} m, {old_heading:.0f} deg")
+        assert on_m < 3.0, on_m                 # measured 2.1, 2.1 m (the drift while the bow turns 90 deg)
+        assert old_m > 5.0, old_m               # measured 7.6, 6.9 m
+        assert abs(on_heading + 90.0) < 10.0, on_heading
+
+
+def test_in_calm_water_the_heading_stays():
+    """The turn rate falls as (weather force / 5 N)^2: in calm water the lateral loop's correction
+    is GPS noise, and integrated at full rate it walked the heading 50-180 deg round in 150 s."""
+    cfg = load_controller("mu_asv_station")
+    v = load_vehicle("mu_asv")
+    for seed in (1, 2):
+        tr = run_closed_loop(v, v, cfg, HOLD, EnvironmentConfig(), seed=seed, sensors=SensorNoise(),
+                             link=LinkImpairment(delay_ticks=2, seed=seed))
+        h = np.degrees((tr.state[tr.t > 30.0, 2] + math.pi) % (2 * math.pi) - math.pi)
+        print(f"seed {seed}: heading {h.min():.1f} .. {h.max():.1f} deg")
+        assert np.max(np.abs(h)) < 3.0          # measured within 0.5 and 1.9 deg
+
+
+def test_the_campaigns_station_cases_stay_within_a_metre_where_the_weather_law_drifted_metres():
+    """The first 8 station cases of `sitl evaluate --campaign` (seed 1: wind to 12 m/s, currents to
+    0.4 m/s from any side, plant mismatch, GPS noise x1-2, 120 ms delay).  The 0.5 m target is
+    still missed in most (the 2 s drive's position loops are soft), but the drift is gone:
+    p95 0.50-1.13 m, median 0.93 m, where the weather law left 2.5-8.1 m (median 4.9 m)."""
+    from sitl import campaign
+    cases = [c for c in campaign.draw_cases("mu_asv", 24, seed=1) if c.task == "station"][:8]
+    p95 = sorted(campaign.run_case(c)["metrics"]["p95_m"] for c in cases)
+    print("station p95 m:", [round(x, 2) for x in p95])
+    assert p95[-1] < 1.5 and p95[3] < 1.0 and p95[0] < 0.6
