@@ -191,7 +191,7 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
     weather needs no force across it, i.e. integral action on the lateral error through the
     heading, the lateral velocity in Y_pos its damping.  Turning towards the weather's force
     itself (``weathervane_law: weather``) instead rests where that force is balanced, wherever the
-    boat has drifted to, and below its threshold not at all: across a 0.1 m/s current p95 4.4 m.
+    boat has drifted to, and below its threshold not at all: across a 0.1 m/s current p95 4.4-7.6 m.
     sgn(X): whichever end the drive already pushes towards takes the weather (the swap needs the
     along force past WEATHERVANE_SIGN_HYSTERESIS_N the other way), so a current from astern is held
     stern-on rather than turned through beam-on."""
