@@ -90,9 +90,9 @@ def test_station_keeping_under_loss_and_delay(seed):
     """A lossy radio: 20 % of the frames lost each way, 100 ms late, mu_asv holding station in 10
     m/s wind and 0.3 m waves for 150 s.  Judged as the demo and the campaign judge a hold, after
     HOLD_SETTLE_S (60 s: the 13.6 s drive needs a minute), against the plant's true position: p95
-    within the nominal 1 m / 5 deg of the point and the held heading (which stays within 15 deg of
-    the wind), and the
-    companion never let go.  Replaces the run over a lossy UDP proxy at 5x, whose machine stalls
+    within the nominal 1 m / 5 deg of the point and of the held heading (seeds 7, 8 measured 0.63 /
+    0.76 m, 1.9 deg; the held heading within -5.9 .. +5.2 deg of the wind, asserted within 15), and
+    the companion never let go.  Replaces the run over a lossy UDP proxy at 5x, whose machine stalls
     made one run in three or four 2-3.75 m off."""
     env = EnvironmentConfig(wind_speed_m_s=10.0, wind_from_deg=0.0, wave_hs_m=0.3)
     w = SimWorld(vehicle="mu_asv", controller="mu_asv_station", environment=env, seed=seed,
