@@ -152,12 +152,7 @@ def identified_from_layout(layout, results: list[StepResult]) -> dict:
         stb = [r for r in sel if r.test == "yaw_starboard" and r.fit.gain_e > 0]
         port = [r for r in sel if r.test == "yaw_port" and r.fit.gain_e > 0]
         if stb and port:
-            doc["yaw"] = {"e_positive_per_gain": round(float(np.mean([r.e_per_gain for r in stb])), 4),
-                          "tau_positive_s": round(float(np.mean([r.fit.time_constant_s for r in stb])), 3),
-                          "e_negative_per_gain": round(float(np.mean([r.e_per_gain for r in port])), 4),
-                          "tau_negative_s": round(float(np.mean([r.fit.time_constant_s for r in port])), 3),
-                          "pattern": pattern(layout.yaw), "by": layout.yaw.by,
-                          "fit_r_squared": round(float(min(r.fit.r_squared for r in stb + port)), 4)}
+            doc["yaw"] = _per_direction(stb, port, pattern(layout.yaw), by=layout.yaw.by)
             if moving:
                 doc["yaw"]["surge_gain"] = round(moving[0].surge_gain, 4)
                 notes.append(f"yaw identified at surge gain {moving[0].surge_gain:g} (the cruise speed); a rudder's "
@@ -206,20 +201,29 @@ def _rate_axis(results: list[StepResult], axis: str, pattern: list[dict]) -> dic
     port = [r for r in results if r.test == f"{axis}_port" and sustained(r)]
     if not stb or not port:
         return None
-    mean = lambda rs, f: round(float(np.mean([f(r) for r in rs])), 4)  # noqa: E731
+    doc = _per_direction(stb, port, pattern)
+    # R^2 under 0 (the swing about the mean exceeds the rise the fit explains) is written as 0
+    doc["fit_r_squared"] = max(0.0, doc["fit_r_squared"])
     moving = [r.surge_gain for r in results if r.surge_gain > 0]
-    return {"e_positive_per_gain": mean(stb, lambda r: r.e_per_gain),
+    doc["surge_gain"] = round(moving[0], 4) if moving else 0.0
+    doc["steps"] = [{"direction": r.test.split("_")[1], "gain": round(r.input_gain, 4),
+                     "surge_gain": round(r.surge_gain, 4), "e_per_gain": round(r.e_per_gain, 4),
+                     "tau_s": round(r.fit.time_constant_s, 3), "r_squared": round(r.fit.r_squared, 4),
+                     "turned_rad": round(r.turned, 3), "used": int(sustained(r))}
+                    for r in results]
+    return doc
+
+
+def _per_direction(stb: list[StepResult], port: list[StepResult], pattern: list[dict], **extra) -> dict:
+    """A rate axis's file section: E per gain and tau per direction (the means over that
+    direction's steps), its pattern, ``extra`` (yaw's ``by``) and the worst fit's R^2."""
+    def mean(rs, f):
+        return float(np.mean([f(r) for r in rs]))
+    return {"e_positive_per_gain": round(mean(stb, lambda r: r.e_per_gain), 4),
             "tau_positive_s": round(mean(stb, lambda r: r.fit.time_constant_s), 3),
-            "e_negative_per_gain": mean(port, lambda r: r.e_per_gain),
+            "e_negative_per_gain": round(mean(port, lambda r: r.e_per_gain), 4),
             "tau_negative_s": round(mean(port, lambda r: r.fit.time_constant_s), 3),
-            # R^2 under 0 (the swing about the mean exceeds the rise the fit explains) is written as 0
-            "pattern": pattern, "fit_r_squared": round(max(0.0, float(min(r.fit.r_squared for r in stb + port))), 4),
-            "surge_gain": round(moving[0], 4) if moving else 0.0,
-            "steps": [{"direction": r.test.split("_")[1], "gain": round(r.input_gain, 4),
-                       "surge_gain": round(r.surge_gain, 4), "e_per_gain": round(r.e_per_gain, 4),
-                       "tau_s": round(r.fit.time_constant_s, 3), "r_squared": round(r.fit.r_squared, 4),
-                       "turned_rad": round(r.turned, 3), "used": int(sustained(r))}
-                      for r in results]}
+            "pattern": pattern, **extra, "fit_r_squared": round(float(min(r.fit.r_squared for r in stb + port)), 4)}
 
 
 def write_identified(path: Path, doc: dict) -> None:

@@ -322,6 +322,27 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
                         inputs=flight), diag
 
 
+def _held_sign(sign: float, setpoint: float) -> float:
+    """The direction whose identified E and tau a rate loop uses: the set-point's, held through a
+    zero set-point so the pair does not flip with the noise."""
+    return sign if abs(setpoint) <= 1e-3 else (1.0 if setpoint > 0 else -1.0)
+
+
+def _first_order_rate(loop: str, output: str, g, x: float, x_d: float, e_gain: float, tau: float,
+                      ints: dict[str, float], internal: ControlInternal, dt: float, obs: dict, diag: dict,
+                      x_d_dot: float = 0.0) -> tuple[float, float]:
+    """Seed 000's rate SMC on seed 002's identified first-order lag x_dot = (E g - x) / tau, the
+    input gain ``output`` (surge, yaw, roll): returns (its gain, the observer's disturbance).
+    dob: -x_d/tau is the feed-forward; the seed law's -x/tau feeds the measured rate back through
+    1/E, which runs away once E is underestimated (issue 11: a 2 m/s step at 4.6 m/s, a 50 deg/s
+    roll).  Writes the loop's integral into ``ints`` and its diagnostics into ``diag``."""
+    d_x = _disturbance(loop, g, x, (e_gain * internal.applied.get(output, 0.0) - x) / tau, internal, dt, obs)
+    u, ints[loop], d = rate_smc(x, x_d, -(x_d if g.law == DOB else x) / tau, e_gain / tau, g, ints[loop], dt,
+                                x_d_dot=x_d_dot, limit=_limit(internal, output), disturbance=d_x)
+    _diag(diag, loop, d, x_d)
+    return u, d_x
+
+
 def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
     ints = dict(internal.integrals)
     diag: dict[str, float] = {}
@@ -348,49 +369,28 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         surge_ref = ref
         g = cfg.surge
         u = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
-        d_u = _disturbance("surge", g, u,
-                           (e_gain * applied.get("surge", 0.0) - u) / tau, internal, dt, obs)
-        # dob: -ref/tau is the feed-forward; the seed law's -u/tau feeds the measured speed back
-        # through 1/E, which runs away when E is underestimated (issue 11)
-        f = -(ref if g.law == DOB else u) / tau
-        gains["surge"], ints["surge"], d = rate_smc(u, ref, f, e_gain / tau, g, ints["surge"], dt, x_d_dot=ref_dot,
-                                                    limit=_limit(internal, "surge"), disturbance=d_u)
-        _diag(diag, "surge", d, ref)
+        gains["surge"], d_u = _first_order_rate("surge", "surge", g, u, ref, e_gain, tau, ints, internal, dt, obs,
+                                                diag, ref_dot)
         diag["surge_d"] = d_u
     yaw_sign = internal.yaw_sign
     if sp.heading_rad is not None and m.vehicle.yaw is not None:
         r_d = _yaw_rate_setpoint(cfg, nav, sp, ints, dt)
-        if abs(r_d) > 1e-3:
-            yaw_sign = 1.0 if r_d > 0 else -1.0
+        yaw_sign = _held_sign(yaw_sign, r_d)
         e_gain, tau = m.yaw_gain_and_tau(yaw_sign, u)
-        g = cfg.yaw_rate
-        d_r = _disturbance("yaw_rate", g, r,
-                           (e_gain * applied.get("yaw", 0.0) - r) / tau, internal, dt, obs)
-        gains["yaw"], ints["yaw_rate"], d = rate_smc(r, r_d, -(r_d if g.law == DOB else r) / tau, e_gain / tau, g,
-                                                     ints["yaw_rate"], dt, limit=_limit(internal, "yaw"),
-                                                     disturbance=d_r)
-        diag["yaw_rate_d"] = d_r
-        _diag(diag, "yaw_rate", d, r_d)
+        gains["yaw"], diag["yaw_rate_d"] = _first_order_rate("yaw_rate", "yaw", cfg.yaw_rate, r, r_d, e_gain, tau,
+                                                             ints, internal, dt, obs, diag)
         diag["heading_sp"] = sp.heading_rad
     roll_sign = internal.roll_sign
     if profile == "surge-roll" and sp.roll_rate_rad_s is not None and m.vehicle.roll is not None:
         # seed 002's first-order lag on the roll rate, p_dot = (E g - p) / tau (eq. (7) fitted per
         # direction), with seed 000 eq. (26)'s rate SMC on it; the direction's E is the set-point's
-        # (held through a zero set-point, as yaw's, so the pair does not flip with the noise)
         p_d = sp.roll_rate_rad_s
-        if abs(p_d) > 1e-3:
-            roll_sign = 1.0 if p_d > 0 else -1.0
+        roll_sign = _held_sign(roll_sign, p_d)
         e_gain, tau = m.gain_and_tau("roll", roll_sign)
         g = cfg.roll_rate
         p = _filtered("roll_rate", nav.roll_rate_rad_s, g.measurement_filter_s, internal, dt, filt)
-        d_p = _disturbance("roll_rate", g, p, (e_gain * applied.get("roll", 0.0) - p) / tau, internal, dt, obs)
-        # dob: -p_d/tau is the feed-forward; the seed law's -p/tau feeds the measured rate back
-        # through 1/E (positive feedback once E is underestimated: issue 11's 50 deg/s roll)
-        gains["roll"], ints["roll_rate"], d = rate_smc(p, p_d, -(p_d if g.law == DOB else p) / tau, e_gain / tau, g,
-                                                       ints["roll_rate"], dt, limit=_limit(internal, "roll"),
-                                                       disturbance=d_p)
-        diag["roll_rate_d"] = d_p
-        _diag(diag, "roll_rate", d, p_d)
+        gains["roll"], diag["roll_rate_d"] = _first_order_rate("roll_rate", "roll", g, p, p_d, e_gain, tau, ints,
+                                                               internal, dt, obs, diag)
     return Command(CommandKind.GAIN, gains=gains), evolve(internal, integrals=ints, yaw_sign=yaw_sign,
                                                           roll_sign=roll_sign, surge_ref=surge_ref, filtered=filt,
                                                           observers=obs), diag
