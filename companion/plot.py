@@ -33,6 +33,17 @@ def read_log(path: Path) -> dict[str, np.ndarray]:
     return cols
 
 
+def held_heading_rad(c: dict[str, np.ndarray]) -> np.ndarray:
+    """The heading the companion held each tick: its loops' set-point (``heading_sp``, which a
+    station keeper's weathervane turns away from the mission's heading), the mission's
+    ``sp_heading_rad`` where the log has no such column or value."""
+    mission = c["sp_heading_rad"].astype(float)
+    if "heading_sp" not in c:
+        return mission
+    held = c["heading_sp"].astype(float)
+    return np.where(np.isfinite(held), held, mission)
+
+
 LINE_STYLES = ("-", "--", ":", "-.")
 FAULT_STATES = ("neutral", "released")
 
@@ -117,7 +128,7 @@ def plot_log(log: Path, out_dir: Path | None = None, title: str | None = None) -
     ax[0].plot(t, c["sp_surge_m_s"].astype(float), "--", label="set-point")
     ax[0].set_ylabel("m/s")
     ax[1].plot(t, np.degrees(c["heading_rad"]), label="heading")
-    ax[1].plot(t, np.degrees(c["sp_heading_rad"].astype(float)), "--", label="set-point")
+    ax[1].plot(t, np.degrees(held_heading_rad(c)), "--", label="set-point (as held)")
     ax[1].set_ylabel("deg")
     if "sp_hold_north_m" in c and np.isfinite(c["sp_hold_north_m"].astype(float)).any():
         d = np.hypot(c["north_m"] - c["sp_hold_north_m"].astype(float), c["east_m"] - c["sp_hold_east_m"].astype(float))

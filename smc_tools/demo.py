@@ -14,7 +14,7 @@ from companion.config.controller import load_controller
 from companion.config.loading import load_vehicle_any
 from companion.config.mission import parse_mission
 from companion.metrics import hold_metrics, step_metrics
-from companion.plot import plot_log, read_log, sea_from_sitl_args
+from companion.plot import held_heading_rad, plot_log, read_log, sea_from_sitl_args
 from companion.runtime.app import Companion
 from companion.runtime.clock import VehicleClock
 from companion.runtime.link import AutopilotLink
@@ -108,7 +108,8 @@ def report(log_csv: Path, steps: list[dict], actuator_names: list[str] = ()) -> 
         if "hold" in s:
             hn, he = c["sp_hold_north_m"][sel].astype(float), c["sp_hold_east_m"][sel].astype(float)
             settle = ts >= ts[0] + HOLD_SETTLE_S
-            herr = (c["heading_rad"][sel] - c["sp_heading_rad"][sel].astype(float) + math.pi) % (2 * math.pi) - math.pi
+            # against the heading the companion holds (its weathervane turns it off the mission's)
+            herr = (c["heading_rad"][sel] - held_heading_rad(c)[sel] + math.pi) % (2 * math.pi) - math.pi
             hm = hold_metrics(c["north_m"][sel][settle] - hn[settle], c["east_m"][sel][settle] - he[settle], herr[settle])
             mains = _mains(c, sel, actuator_names)[settle]
             std = float(np.max(np.std(mains, axis=0))) if mains.size else 0.0

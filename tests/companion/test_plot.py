@@ -39,3 +39,13 @@ def test_a_row_cut_short_by_a_kill_is_left_out(tmp_path):
     (tmp_path / "companion.csv").write_text("t_s,step,north_m\n0,a,1\n0.02,a,2\n0.04,a")   # SIGKILL mid-row
     c = read_log(tmp_path / "companion.csv")
     assert list(c["t_s"]) == [0.0, 0.02] and list(c["north_m"]) == [1.0, 2.0]
+
+
+def test_the_held_heading_is_the_loops_set_point_and_the_missions_where_the_log_has_none():
+    """A station keeper's weathervane turns the heading its loops hold off the mission's: the demo
+    judges and plots that one (``heading_sp``), the mission's where a tick logged none."""
+    import numpy as np
+    from companion.plot import held_heading_rad
+    c = {"sp_heading_rad": np.array([0.0, 0.0, 0.0]), "heading_sp": np.array([0.02, np.nan, -0.05])}
+    assert held_heading_rad(c).tolist() == [0.02, 0.0, -0.05]
+    assert held_heading_rad({"sp_heading_rad": np.array([0.1])}).tolist() == [0.1]
