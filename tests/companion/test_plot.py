@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from companion.plot import _spans, _step_starts, plot_log, run_title, sea_from_sitl_args
+from companion.plot import _spans, _step_starts, held_heading_rad, plot_log, run_title, sea_from_sitl_args
 
 
 def test_fault_spans_and_step_starts():
@@ -44,8 +44,6 @@ def test_a_row_cut_short_by_a_kill_is_left_out(tmp_path):
 def test_the_held_heading_is_the_loops_set_point_and_the_missions_where_the_log_has_none():
     """A station keeper's weathervane turns the heading its loops hold off the mission's: the demo
     judges and plots that one (``heading_sp``), the mission's where a tick logged none."""
-    import numpy as np
-    from companion.plot import held_heading_rad
     c = {"sp_heading_rad": np.array([0.0, 0.0, 0.0]), "heading_sp": np.array([0.02, np.nan, -0.05])}
     assert held_heading_rad(c).tolist() == [0.02, 0.0, -0.05]
     assert held_heading_rad({"sp_heading_rad": np.array([0.1])}).tolist() == [0.1]
