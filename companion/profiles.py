@@ -53,7 +53,7 @@ class ControlInternal:
     surge_ref: float | None = None                         # reference model state (m/s)
     filtered: dict[str, float] = field(default_factory=dict)  # low-passed measurements
     applied: dict[str, float] = field(default_factory=dict)   # from the allocator, previous tick
-    observers: dict[str, tuple[float, float, float | None]] = field(default_factory=dict)  # loop -> (d, d rate, last x)
+    observers: dict[str, tuple] = field(default_factory=dict)  # loop -> (d, d rate, last x, filtered output)
     inputs: dict[str, tuple] = field(default_factory=dict)  # loop -> applied inputs in flight (oldest first)
 
 
@@ -66,14 +66,17 @@ def _disturbance(name: str, g, x: float, model_rate: float, internal: ControlInt
     ``g``: the loop's gains (law, observer bandwidth and order)."""
     if g.law != DOB:
         return 0.0
-    d, rate, x_prev = internal.observers.get(name, (0.0, 0.0, None))
+    d, rate, x_prev, smooth = internal.observers.get(name, (0.0, 0.0, None, None))
     if g.observer_order == 2:   # follows a disturbance that changes (wave groups), predicted a tick ahead
         d, rate = observe_with_rate(d, rate, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
-        store[name] = (d, rate, x)
-        return predict(d, rate, dt)
-    d = observe(d, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
-    store[name] = (d, 0.0, x)
-    return d
+        out = predict(d, rate, dt)
+    else:
+        d = observe(d, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
+        out = d
+    if g.observer_filter_s > 0.0:   # the tick-rate noise of the differenced measurement, not the loop
+        out = out if smooth is None else smooth + (1.0 - math.exp(-dt / g.observer_filter_s)) * (out - smooth)
+    store[name] = (d, rate, x, out)
+    return out
 
 
 def _in_flight(name: str, g, applied_now, internal: ControlInternal, dt: float, store: dict[str, tuple]) -> tuple:

@@ -40,6 +40,12 @@ class LoopMeasurement:
     observer_order: int = integer(1, 2, default=1,
                                   doc="dob: 1 follows a steady disturbance; 2 also its rate of change (wave "
                                       "groups), at a higher noise gain")
+    observer_filter_s: float = number(0.0, 5.0, default=0.0,
+                                      doc="dob: first-order low-pass on the observer's estimate before it is "
+                                          "cancelled (0 = none): the observer differences the measurement, so "
+                                          "its estimate carries the sensor noise at the tick rate; a filter a "
+                                          "few ticks long takes that out of the command without slowing the "
+                                          "loop's own feedback")
     measurement_filter_s: float = number(0.0, 60.0, default=0.0,
                                          doc="first-order low-pass on the measured rate or velocity (0 = none): "
                                              "a wave filter, so the loop (and slow thrusters) do not answer "

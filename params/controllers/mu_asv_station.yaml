@@ -19,17 +19,26 @@ source: >
   three seeds: p95 0.20-0.46 m, mains std 48-52 us.
   Yaw (bow thruster, 0.3 s lag, led by the allocator to respond in 0.15 s: fast_response_time_s):
   held into the wind the hull is weathervane-unstable and the waves yaw it hard, so the rate loop
-  keeps its authority (K = eta m33 = 22 N m, slope K/phi = 22 N m s/rad), a 0.8 rad/s observer
+  keeps its authority (K = eta m33 = 22 N m, slope K/phi = 22 N m s/rad), a 1.6 rad/s observer
   takes the wind and wave moment and the heading loop is proportional (0.8 /s): the observer gives
   the integral action.  A turn in strong wind changes the wind's moment as it goes, so the observer
-  and the slope must follow it: the former set (eta 2, 0.5 rad/s, 0.5 /s) overshot 10-35 % in
-  8-12 m/s wind; in the campaign's +30 deg steps (`sitl evaluate --campaign 200 --vehicles mu_asv`)
-  it passed 32 of 66, this one 48 of 66 (the demo's steps still pass).  A faster loop behind the
+  and the slope must follow it: the set before the former (eta 2, 0.5 rad/s, 0.5 /s) overshot
+  10-35 % in 8-12 m/s wind; in the campaign's +30 deg steps (`sitl evaluate --campaign 200
+  --vehicles mu_asv`) it passed 32 of 66, the former (0.8 rad/s) 48 of 66 (46 on seed 2) and
+  this one 52 of 66 on seeds 1 and 2 (overshoot failures 12 -> 5-6; case 164, 9.9 m/s from
+  47 deg: 18 -> 11 %).  The observer differences the measured yaw rate, so at 1.6 rad/s its
+  estimate carried the yaw-rate noise into the command: the bow's PWM changed 18.6 us a tick in
+  the demo's sea (12.8 at 0.8 rad/s) and sat at neutral 68 % of the time; observer_filter_s 0.05
+  (a first-order filter of 2.5 ticks on the estimate only) brings that to 11.7 us and 74 %.
+  Faster still is not safer: 2.0-2.5 rad/s passed 53 of 66 but lost the heading with 160 ms each
+  way and 20 % loss (p95 4-15 deg), and so did a lead to 0.07-0.1 s with a yaw-rate filter (a
+  lead alone to 0.1 s passed 54-55 of 66 with the bow changing 22-33 us a tick).  A faster loop behind the
   link's delay needs its Smith predictor (prediction_s 0.16 s): without it the 20 % loss and 160 ms
-  each way test lost the heading (p95 39 deg); with it p95 0.35-0.58 m, 0.5-1.25 deg there (seeds 1-5) (the former
-  set, no predictor: 0.58-0.75 m, 1.7-2.2 deg).  A prediction of the whole round trip (0.24-0.3 s)
-  costs the campaign's steps 4 passes of 24 (the plant differs from the model it predicts with).
-  A yaw-rate low-pass (even 0.2 s) costs the unstable yaw loop its phase.
+  each way test lost the heading (p95 39 deg); with it p95 0.43 / 0.35 / 0.42 m, 1.14 / 1.73 /
+  0.74 deg there (seeds 1-3; 0.8 rad/s: 0.88-1.46 deg; the set before, no predictor: 0.58-0.75 m,
+  1.7-2.2 deg).  A prediction of the whole round trip (0.24-0.3 s) costs the campaign's steps 4
+  passes of 24 (the plant differs from the model it predicts with).  A yaw-rate low-pass (even
+  0.04 s) costs the unstable yaw loop its phase behind that delay (p95 2.3 deg on seed 3).
   Weathervaning, the heading as the lateral actuator (weathervane_law position, see
   profiles._weathervane_on_position): the bow thruster cannot hold the hull across a current (0.4
   m/s on the beam: p95 55 m on a fixed heading) and the mains serve surge alone, so sideways the
@@ -48,7 +57,7 @@ source: >
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}
-yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 0.8, prediction_s: 0.16}
+yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 1.6, observer_filter_s: 0.05, prediction_s: 0.16}
 heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 20}
 station:
   along: {law: dob, s11: 14.0, s12: 83.0, eta: 0.05, alpha: 4.0, observer_bandwidth_rad_s: 0.3, measurement_filter_s: 1.0}

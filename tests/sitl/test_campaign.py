@@ -6,6 +6,7 @@ import json
 import pytest
 
 from companion.config.vehicle import load_vehicle
+from sitl import campaign
 from sitl.campaign import draw_cases, inputs_digest, mismatched_plant, run_campaign, run_case, summary
 from sitl.cli import main
 
@@ -88,7 +89,6 @@ def test_station_heading_is_judged_on_its_mean_over_two_wave_periods_and_the_raw
     from dataclasses import replace
     import numpy as np
     from companion.guidance import Setpoint
-    from sitl import campaign
     from sitl.closed_loop import Trace
     case = replace(next(c for c in draw_cases("mu_asv", 3) if c.task == "station"), wind_from_deg=0.0)
     t = np.arange(0.0, 120.0, 0.02)
@@ -107,7 +107,6 @@ def test_a_step_under_way_is_judged_after_a_lead_in_at_cruise():
     """The heading step starts from a boat at cruise, its drive trimmed (the mu_asv's 13.6 s
     drive: 60 s), and only the step is judged (in calm water it then meets the targets)."""
     from dataclasses import replace
-    from sitl import campaign
     c = replace(next(c for c in draw_cases("mu_asv", 6) if c.task == "heading"), wind_m_s=0.0, wave_hs_m=0.0,
                 current_m_s=0.0, mass_scale=1.0, drag_scale=1.0, thrust_scale=1.0)
     steps, _ = campaign._mission(c, campaign.VEHICLES["mu_asv"])
@@ -145,7 +144,7 @@ def test_the_auv_campaign_rolls_at_the_rate_asked_and_fails_only_where_its_prope
 
 def _passed(vehicle: str, task: str, n: int, seed: int = 1) -> int:
     """Cases passed of the first n of ``task`` in ``sitl evaluate --campaign``'s own draw (seed 1)."""
-    cases = [c for c in draw_cases(vehicle, 2 * n, seed) if c.task == task][:n]
+    cases = [c for c in draw_cases(vehicle, len(campaign.VEHICLES[vehicle].tasks) * n, seed) if c.task == task][:n]
     return sum(run_case(c)["passed"] for c in cases)
 
 
@@ -163,3 +162,11 @@ def test_the_touristant_rudder_loop_holds_heading_steps_in_the_campaign():
     bang-bang in following seas): 16 of the first 20 heading cases of seed 1 (35 of the first 40,
     34 at 2 /s)."""
     assert _passed("touristant", "heading", 20) >= 16
+
+
+def test_the_mu_asv_heading_steps_in_the_campaign():
+    """The mu_asv's yaw observer at 1.6 rad/s with its estimate filtered over 0.05 s: turning
+    into a strong wind changes the wind's moment faster than the former 0.8 rad/s followed, and
+    the bow overshot (case 164, 9.9 m/s: 18 %, now 11 %; case 20: 19 %, now 9 %).  14 of the
+    first 20 heading cases of seed 1 pass (10 before; 52 of 66 against 48)."""
+    assert _passed("mu_asv", "heading", 20) >= 14

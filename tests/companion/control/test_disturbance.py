@@ -46,3 +46,31 @@ def test_dob_law_holds_the_rate_with_the_gain_wrong_by_half_and_an_unknown_distu
 def test_seed_law_leaves_the_disturbance_to_the_switching_gain():
     r, _ = _track(1.0, "seed")
     assert abs(r - 1.0) > 0.05, r             # the boundary layer's steady error: what dob removes
+
+
+def _estimates(filter_s: float, noise: float, seed: int = 3, ticks: int = 2000):
+    """profiles._disturbance on x_dot = d (d = 0.3, no input) measured with white noise."""
+    import numpy as np
+
+    from companion.profiles import ControlInternal, _disturbance
+    rng = np.random.default_rng(seed)
+    g = SmcGains(observer_bandwidth_rad_s=1.6, observer_filter_s=filter_s)
+    internal, x, out = ControlInternal(), 0.0, []
+    for _ in range(ticks):
+        x += DT * 0.3
+        store = dict(internal.observers)
+        out.append(_disturbance("yaw_rate", g, x + rng.normal(0.0, noise), 0.0, internal, DT, store))
+        internal = ControlInternal(observers=store)
+    return np.array(out)
+
+
+def test_the_estimates_filter_takes_the_tick_rate_noise_out_and_keeps_the_disturbance():
+    """The observer differences the measurement, so a yaw rate read with 0.3 deg/s of noise puts
+    0.3 deg/s * sqrt(2) / 20 ms into its input each tick; observer_filter_s 0.05 (the mu_asv's)
+    cuts the estimate's tick-to-tick change about threefold and leaves its mean on d."""
+    noise = math.radians(0.3)
+    raw, smooth = _estimates(0.0, noise), _estimates(0.05, noise)
+    assert abs(smooth[-1000:].mean() - 0.3) < 0.01 and abs(raw[-1000:].mean() - 0.3) < 0.01
+    change = lambda e: float(abs(e[1:] - e[:-1])[-1000:].mean())   # noqa: E731
+    assert change(smooth) < 0.4 * change(raw), (change(smooth), change(raw))
+    assert _estimates(0.05, 0.0)[-1] == pytest.approx(0.3, rel=1e-3)   # no noise: no lag left at the end
