@@ -76,6 +76,8 @@ class BridgedFirmware:
             with socket.socket() as s:
                 if s.connect_ex(("127.0.0.1", port)) == 0:
                     raise RuntimeError(f"port {port} is already in use: another firmware instance -I {instance} runs")
+        self.firmware: subprocess.Popen | None = None   # set before the bridge: stop() on its failure reads it
+        self.starts = 0
         self.bridge_log = open(self.workdir / "bridge.err", "w")
         self.bridge = subprocess.Popen(
             [sys.executable, "-m", "sitl.cli", "bridge", "--vehicle", vehicle, "--instance", str(instance),
@@ -89,8 +91,6 @@ class BridgedFirmware:
         else:
             self.stop()
             raise RuntimeError(f"sitl bridge did not start: {self.bridge_lines} {self.bridge_err()}")
-        self.firmware: subprocess.Popen | None = None
-        self.starts = 0
         self.start_firmware()
 
     @property

@@ -8,7 +8,8 @@ import subprocess
 import sys
 import time
 
-# the companion's overrun watchdog at its widest (100 periods: 400 ms of wall time at 5x), for
+# the companion's overrun watchdog at its widest (100 periods: 400 ms of wall time at 5x, 250 ms
+# for a 40 Hz loop at 10x: the longest tick gap measured there beside a CPU hog was 82 ms), for
 # every companion process whose test is not about the watchdog: a loaded CI on this shared
 # 2-core machine stalls a process for 60 ms now and then (the default at 5x is 15 periods)
 NO_WATCHDOG = ("--overrun-periods", "100")

@@ -23,7 +23,13 @@ from tests.sitl.sitl_process import NO_WATCHDOG, gcs_env
 pytestmark = [pytest.mark.integration, pytest.mark.firmware,
               pytest.mark.skipif(ARDUPILOT is None, reason="the real ArduPilot SITL firmware is not here "
                                  "(../shared/ardupilot/run-sitl relative to the repository, or /work/shared/ardupilot)")]
-SPEEDUP = 5.0   # 8x aborted once mid-sweep while the full suite loaded the machine
+# 5x.  8x once aborted mid-sweep under the full suite: the overrun watchdog, then at its default
+# 3 periods x 8 (75 ms of wall time), since widened by NO_WATCHDOG.  10x halves this test (~72 s)
+# with the same figures (four runs, three beside a CPU hog: surge 0.0-0.97 % steady, 0.0-3.0 %
+# overshoot, heading 0.13-0.18 deg, <= 0.1 %), but the loop's attitude-stale limit, 0.5 s of
+# vehicle time, is then 50 ms of wall time: full suites beside another job (on 3 workers and on 4)
+# aborted the step test ("attitude stale (0.7 s old)"; another 3-worker one read 0.33 s)
+SPEEDUP = 5.0
 HOME_NORTH = "-35.363261,149.165230,584,0"   # run-sitl's home, pointing north: the 30 deg step is to 30 deg
 
 

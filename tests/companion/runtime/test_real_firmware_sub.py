@@ -1,7 +1,8 @@
 """Surge-roll against the REAL ArduSub firmware (``../shared/ardupilot``, ``--model vectored``):
 ``companion init`` finds the Vectored layout, then seed 000's AUV file with
 ``ardusub_vectored_surge_roll`` runs ``default_surge-roll`` through ArduSub's forward and roll
-axes.  Instance -I 12 (TCP 5880), 5x; skipped with the reason when the firmware is absent."""
+axes.  Instance -I 12 (TCP 5880), 5x (10x saves ~9 s but measured surge 0.511-0.514 m/s, at the
+bound's edge; 5x: 0.512-0.513); skipped with the reason when the firmware is absent."""
 from __future__ import annotations
 
 import subprocess
@@ -51,9 +52,9 @@ def _second_half_mean(c, name, column):
     return float(np.mean(c[column][sel][tail]))
 
 
-def vectored_sub(tmp_path, instance: int) -> Firmware:
+def vectored_sub(tmp_path, instance: int, speedup: float = SPEEDUP) -> Firmware:
     """``run-sitl sub --model vectored -I N``; it boots once something connects."""
-    return Firmware(tmp_path, instance, SPEEDUP, vehicle="sub", extra=("--model", "vectored"))
+    return Firmware(tmp_path, instance, speedup, vehicle="sub", extra=("--model", "vectored"))
 
 
 def test_ardusub_vectored_init_and_surge_roll_on_the_real_firmware(tmp_path):

@@ -5,7 +5,9 @@ in the vehicle file.  The step test now covers the roll axis (issue 11 item 3); 
 doubled (item 4: a law that cannot run away when E is wrong by a factor of two).
 
 Instance -I 14 (TCP 5900), 5x real time, one boot for the four commands (the firmware part
-takes ~2 min of wall time); skipped with the reason when the firmware is absent."""
+takes ~2 min of wall time; 10x takes ~70 s with the same figures, but leaves the attitude-stale
+limit 50 ms of wall time: see test_real_firmware_round_trip's SPEEDUP); skipped with the reason
+when the firmware is absent."""
 from __future__ import annotations
 
 import subprocess
@@ -51,7 +53,7 @@ def _run(url: str, vehicle: Path, log: Path, env) -> dict[str, float]:
 
 def test_ardusub_init_steptest_identify_then_surge_roll_on_the_identified_file(tmp_path):
     env = gcs_env(tmp_path)
-    with vectored_sub(tmp_path, INSTANCE) as fw:
+    with vectored_sub(tmp_path, INSTANCE, SPEEDUP) as fw:
         ident, summary = identify_by_steps(fw.url, tmp_path, SPEEDUP, env, name="sub",
                                            before_steptest=lambda: _wait_ekf_uses_gps(serial1=fw.serial1))
         print(summary["table"], {k: summary[k] for k in ("sweep", "surge_gains", "cruise_gain")})

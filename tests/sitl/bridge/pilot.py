@@ -11,6 +11,7 @@ from pymavlink import mavutil
 
 LAT0_DEG, LON0_DEG = -35.363261, 149.165230      # smc_tools.bridged_firmware.HOME_NORTH
 LOCATION_SCALING_M = 0.011131884502145034        # ArduPilot's metres per 1e-7 degree of latitude
+OVERRIDE_TIME_S = 6.0
 STREAMS_HZ = {33: 20, 30: 25, 74: 10, 36: 20, 2: 5}   # GLOBAL_POSITION_INT, ATTITUDE, VFR_HUD, SERVO_OUTPUT_RAW, SYSTEM_TIME
 
 
@@ -54,7 +55,15 @@ class Pilot:
         return bool(self.modes) and self.modes[-1][2]
 
     def arm(self, timeout_wall_s: float = 60.0) -> float:
-        """Arms (MANUAL) once the pre-arm checks pass (the EKF using GPS); the firmware time it did."""
+        """Arms (MANUAL) once the pre-arm checks pass (the EKF using GPS); the firmware time it did.
+        First RC_OVERRIDE_TIME 6 s (default 3 s): at 5x that is 1.2 s of wall time for the overrides
+        ``drive`` sends every 0.05 s, so a stall of the test process up to ~1.1 s does not let them
+        lapse (at 10x 0.55 s; with 3 s and 0.1 s at 5x it was 0.5 s)."""
+        self.c.mav.param_set_send(1, 1, b"RC_OVERRIDE_TIME", OVERRIDE_TIME_S, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+        echo = self.c.recv_match(type="PARAM_VALUE", blocking=True, timeout=5,
+                                 condition="PARAM_VALUE.param_id == 'RC_OVERRIDE_TIME'")
+        if echo is None or echo.param_value != OVERRIDE_TIME_S:
+            raise AssertionError(f"RC_OVERRIDE_TIME not set to {OVERRIDE_TIME_S:g} s: {echo}")
         end = time.monotonic() + timeout_wall_s
         while time.monotonic() < end:
             self.c.mav.command_long_send(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
@@ -64,8 +73,9 @@ class Pilot:
         raise AssertionError(f"the firmware did not arm: {self.texts[-10:]}")
 
     def drive(self, fw_seconds: float, rc=lambda t: {}, wall_timeout_s: float = 120.0) -> None:
-        """RC overrides from ``rc(firmware s since start) -> {channel: us}`` at 10 Hz of wall time
-        (RC_OVERRIDE_TIME 3 s holds them between), for ``fw_seconds`` of firmware time."""
+        """RC overrides from ``rc(firmware s since start) -> {channel: us}`` at 20 Hz of wall time
+        (4 Hz of firmware time at 5x; ``arm``'s RC_OVERRIDE_TIME 6 s holds them between), for
+        ``fw_seconds`` of firmware time."""
         start = self.fw_s
         end_wall = time.monotonic() + wall_timeout_s
         while self.fw_s - start < fw_seconds:
@@ -74,7 +84,7 @@ class Pilot:
             ch = rc(self.fw_s - start)
             values = [ch.get(n, 0) for n in range(1, 9)]   # 0: release that channel
             self.c.mav.rc_channels_override_send(1, 1, *values)
-            self.pump(0.1)
+            self.pump(0.05)
 
     def series(self, mtype: str, since_s: float = 0.0):
         return [(t, m) for t, m in self.msgs if m.get_type() == mtype and t >= since_s]

@@ -4,9 +4,14 @@ throttle step answers as in our own SITL, and a firmware restart mid-run is surv
 
 Skipped with the reason when that folder is absent.  Instances -I 20..23 (TCP 5960.., JSON UDP
 9202..), each in a temporary folder, stopped by PID.  5x real time: the firmware waits for each
-of the bridge's replies (lockstep), so the bridge's step time is what paces it.
+of the bridge's replies (lockstep), so the bridge's step time is what paces it.  10x passed
+(66-76 s instead of ~105 s beside a CPU hog, the throttle step's and the EKF's figures as at
+5x), but doubles the bridge's CPU load early in the suite beside the wall-clock tests: kept at 5x.
 """
 from __future__ import annotations
+
+import fcntl
+import os
 
 import numpy as np
 import pytest
@@ -189,14 +194,28 @@ def test_a_firmware_restart_mid_run_is_survived(tmp_path):
     _holds_manual_armed(pilot, armed_s)
 
 
+@pytest.fixture
+def instance_23(tmp_path_factory):
+    """The three parameter files share -I 23 (TCP 5990, JSON UDP 9232): the suite's workers take
+    tests two at a time and may start two of them at once (the second then finds the ports taken),
+    so each waits here for the one before it; the lock is the session's, in the workers' shared
+    temporary folder, released when its file closes."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    with open(root / "firmware-I23.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield 23
+
+
 @pytest.mark.parametrize("vehicle", ["mu_asv", "otter", "touristant"])
-def test_each_firmware_parameter_file_gives_a_working_boat(tmp_path, vehicle):
+def test_each_firmware_parameter_file_gives_a_working_boat(tmp_path, vehicle, instance_23):
     """params/firmware/<vehicle>.parm on the real firmware: the values are taken (read back),
     the boat arms in MANUAL, throttle ahead drives it ahead, steering right turns it to starboard
     (positive yaw rate), on the plant's truth."""
     from sitl.bridge.plant import servo_map
     from companion.config.vehicle import load_vehicle
-    with BridgedFirmware(vehicle, 23, tmp_path, SPEEDUP, env=gcs_env(tmp_path)) as bf:
+    with BridgedFirmware(vehicle, instance_23, tmp_path, SPEEDUP, env=gcs_env(tmp_path)) as bf:
         pilot = Pilot(bf.url)
         wanted = {"FRAME_CLASS": 2, "MAV_GCS_SYSID": 255, "SIM_RATE_HZ": 200,
                   **{f"SERVO{l.channel}_FUNCTION": l.function for l in servo_map(load_vehicle(vehicle))}}
