@@ -61,9 +61,9 @@ DOB = "dob"
 
 
 def _disturbance(name: str, g, x: float, model_rate: float, internal: ControlInternal, dt: float,
-                 store: dict[str, tuple[float, float, float]]) -> float:
+                 store: dict[str, tuple]) -> float:
     """The observer's estimate for one loop (0 for the seed laws); ``model_rate`` = f(x) + b u_applied;
-    ``g``: the loop's gains (law, observer bandwidth and order)."""
+    ``g``: the loop's gains (law, observer bandwidth, order and the filter on its estimate)."""
     if g.law != DOB:
         return 0.0
     d, rate, x_prev, smooth = internal.observers.get(name, (0.0, 0.0, None, None))
