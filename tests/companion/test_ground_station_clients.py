@@ -331,16 +331,21 @@ def test_the_rc_switch_engages_and_disengages_the_companion_bumpless(tmp_path):
             watcher.mav.command_long_send(1, 1, 511, 0, 65, 20_000, 0, 0, 0, 0, 0)   # RC_CHANNELS at 50 Hz here
 
             def flip(us):
+                """(the last RC_CHANNELS still showing the old position, the first showing ``us``), in
+                the autopilot's time: the switch moved between the two (this watcher's stream is 50 Hz,
+                the companion's own 10 Hz one may show it first)"""
                 watcher.mav.param_set_send(1, 1, b"SIM_RC7", us, mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+                before = None
                 while True:
                     m = watcher.recv_match(type="RC_CHANNELS", blocking=True, timeout=5)
                     assert m is not None
                     if m.chan7_raw == us:
-                        return m.time_boot_ms / 1000.0
+                        return before, m.time_boot_ms / 1000.0
+                    before = m.time_boot_ms / 1000.0
             time.sleep(20.0 / SPEEDUP + 4.0)      # start-up: EKF, arming; the switch is down: it waits
-            t_on = flip(1900)
+            still_down, t_on = flip(1900)
             time.sleep(10.0 / SPEEDUP)
-            t_off = flip(1000)
+            _, t_off = flip(1000)
             time.sleep(3.0 / SPEEDUP)
         finally:
             watcher.close()
@@ -348,7 +353,11 @@ def test_the_rc_switch_engages_and_disengages_the_companion_bumpless(tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "log" / "latest" / "companion.csv")))
     t = np.array([float(r["t_s"]) for r in rows])
     driving = np.array([any(r[k] != "" for k in r if k.startswith("pwm_")) for r in rows])
-    assert not driving[t < t_on].any(), err[-2000:]          # never engaged: nothing sent
+    assert still_down is not None and t_on - still_down <= 0.05    # the flip seen within 2.5 ticks
+    # never engaged while down: nothing sent.  The log's stamps are the companion's estimate of the
+    # autopilot's time (from ATTITUDE, 50 Hz, extrapolated between), which may trail it by a tick
+    # or two; the CI once saw the first driving row stamped a tick before the watcher's first "up"
+    assert not driving[t <= still_down - 2 * tick_s].any(), err[-2000:]
     on = t[(t >= t_on) & driving][0]
     off = t[(t >= t_off) & ~driving][0]
     # the companion's RC_CHANNELS come at 10 Hz (its own stream); then the next tick
