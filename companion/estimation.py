@@ -59,6 +59,9 @@ class NavEstimate:
     roll_rate_rad_s: float = 0.0
     yaw_rate_rad_s: float = 0.0
     attitude_stamp_s: float | None = None
+    # the last fix's own ground velocity along the heading at that fix, unfiltered (the filter's
+    # velocity, rotated by a heading that swings with the waves, reads the mean surge high)
+    fix_surge_m_s: float | None = None
 
     @property
     def north_m(self) -> float:
@@ -145,6 +148,8 @@ def update(est: NavEstimate, now_s: float, gps: list[GpsObservation], attitude: 
         n, e = lat_lon_to_ned(g.lat_deg, g.lon_deg, est_origin)
         c = math.radians(g.course_deg)
         vn, ve = g.speed_m_s * math.cos(c), g.speed_m_s * math.sin(c)
+        h = changes.get("heading_rad", est.heading_rad)
+        changes["fix_surge_m_s"] = vn * math.cos(h) + ve * math.sin(h)
         if t is None:  # first fix: start the filter on it
             var = g.eph_m ** 2
             north, east = _Axis(n, vn, var, 0.0, 1.0), _Axis(e, ve, var, 0.0, 1.0)

@@ -217,6 +217,13 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
     return evolve(sp, heading_rad=held)
 
 
+def _surge_measured(cfg: Controller, nav: NavEstimate) -> float:
+    """The surge loop's measurement (the controller's ``surge_measurement``)."""
+    if cfg.surge_measurement == "gps_fix" and nav.fix_surge_m_s is not None:
+        return nav.fix_surge_m_s
+    return nav.surge_m_s
+
+
 def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     u, v, r = nav.surge_m_s, nav.sway_m_s, nav.yaw_rate_rad_s
     ints = dict(internal.integrals)
@@ -262,7 +269,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
             diag["weather_heading"] = sp.heading_rad
     elif sp.surge_m_s is not None:
         g = cfg.surge
-        uf = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
+        uf = _filtered("surge", _surge_measured(cfg, nav), g.measurement_filter_s, internal, dt, filt)
         ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
         surge_ref = ref
         pending, seen_x = _in_flight("surge", g, a_x, internal, dt, flight)

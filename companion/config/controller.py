@@ -24,6 +24,7 @@ class Profile(NamedEnum):
 PROFILES = tuple(p.value for p in Profile)
 BOUNDARY = ("sat", "sigmoid")
 LAWS = ("seed", "dob")
+SURGE_MEASUREMENTS = ("filtered", "gps_fix")
 LAW_DOC = ("dob (the default, the safe one): the disturbance observer's estimate is cancelled in the equivalent "
            "control and the model is evaluated on the reference (companion/control/disturbance.py); seed: the "
            "paper's law as written (the switching gain alone rejects what the model does not know, and its "
@@ -214,6 +215,11 @@ class Controller:
     name: str = text()
     profile: str = choice(PROFILES)
     rate_hz: float = number(10.0, 200.0, default=50.0)
+    surge_measurement: str = choice(SURGE_MEASUREMENTS, default="filtered",
+                                    doc="what the surge loop reads: filtered (the position filter's ground "
+                                        "velocity along the heading, every loop's) or gps_fix (each GPS fix's "
+                                        "own velocity along the heading at that fix, held between fixes: "
+                                        "unbiased when the waves swing the heading, noisier)")
     surge: SmcGains = field(default_factory=SmcGains)
     sway: SmcGains = field(default_factory=SmcGains)
     yaw_rate: SmcGains = field(default_factory=SmcGains)

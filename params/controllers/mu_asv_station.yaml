@@ -1,6 +1,7 @@
 name: mu_asv_station
 profile: station-keeping
 rate_hz: 50
+surge_measurement: gps_fix
 source: >
   Dynamic positioning of the mu_asv with disturbance-observer SMC (law: dob, see
   companion/control/disturbance.py): each loop cancels an on-line estimate of the lumped
@@ -10,6 +11,12 @@ source: >
   A loop much faster than that is a relay: the former surge loop (eta/phi = 2 /s with a 2 s
   filter) swung the mains end to end in a ~10 s limit cycle.  Surge: eta/phi = 0.25 /s, one
   eighth of the drive's bandwidth, observer 0.3 rad/s, a 5 s reference model, 1 s wave filter.
+  Surge measurement (surge_measurement gps_fix): each GPS fix's own velocity along the heading
+  at that fix, held between fixes, not the position filter's velocity rotated by the heading of
+  the moment: in beam seas the hull yaws +-15-20 deg at the wave period and the filter's
+  velocity, lagging the turning, read the mean surge 2 % high (campaign case 139: 0.996 against
+  0.975 m/s), so the boat ran slow and left the 5 % band on wave groups.  Campaign speed steps
+  43 -> 52 of 66 (seed 2: 41 -> 44); the 1 s filter above averages the 5 Hz fixes' noise.
   Position (along and across the hull): the loop s^2 (2 s + 1)(1 s + 1) + k_v s + k_p with the
   2 s drive and a 1 s velocity (wave) filter, k_v = S11/S12 = 0.17 /s and k_p = 1/S12 = 0.012 /s^2
   (S12 = 83, S11 = 14): roots zeta >= 0.61, slowest 0.12 /s; of the sets near the best-damped

@@ -45,3 +45,26 @@ def test_ages_and_lost_fix():
 def test_lat_lon_to_ned_round_trip():
     n, e = lat_lon_to_ned(ORIGIN[0] + 0.001, ORIGIN[1] + 0.001, ORIGIN)
     assert n == pytest.approx(111.32, abs=0.05) and e == pytest.approx(91.19, abs=0.05)
+
+
+def test_the_fix_surge_is_unbiased_where_the_waves_swing_the_heading():
+    """A hull at 1 m/s through the water, no sway, its heading swung +-15 deg at a 2 s wave
+    period: its ground velocity turns with it.  The filter's velocity lags the turning and,
+    rotated by the heading of the moment, reads the surge low on average; each fix's own velocity
+    along the heading at that fix reads it as it is (the mu_asv's surge_measurement: gps_fix).
+    Measured: filtered 0.972, fix 1.002 m/s."""
+    rng = np.random.default_rng(5)
+    est, filtered, fixed = NavEstimate(), [], []
+    north = east = 0.0
+    for k in range(3000):          # 60 s at 50 Hz, fixes at 5 Hz
+        t = k * 0.02
+        psi = math.radians(15.0) * math.sin(2 * math.pi * t / 2.0)
+        north, east = north + 0.02 * math.cos(psi), east + 0.02 * math.sin(psi)
+        gps = [_fix(t, north + rng.normal(0, 0.3), east + rng.normal(0, 0.3), 1.0 + rng.normal(0, 0.05),
+                    math.degrees(psi))] if k % 10 == 0 else []
+        est = update(est, t, gps, [AttitudeObservation(t, 0.0, psi, 0.0, 0.0)], origin=ORIGIN)
+        if t > 10:
+            filtered.append(est.surge_m_s)
+            fixed.append(est.fix_surge_m_s)
+    assert abs(np.mean(fixed) - 1.0) < 0.01, np.mean(fixed)
+    assert np.mean(filtered) < 0.985, np.mean(filtered)

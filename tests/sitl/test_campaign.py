@@ -170,3 +170,12 @@ def test_the_mu_asv_heading_steps_in_the_campaign():
     the bow overshot (case 164, 9.9 m/s: 18 %, now 11 %; case 20: 19 %, now 9 %).  14 of the
     first 20 heading cases of seed 1 pass (10 before; 52 of 66 against 48)."""
     assert _passed("mu_asv", "heading", 20) >= 14
+
+
+def test_the_mu_asv_speed_steps_in_the_campaign():
+    """The mu_asv's surge loop on each GPS fix's own velocity along the heading (surge_measurement
+    gps_fix): in beam seas the hull yaws +-15-20 deg at the wave period, and the filter's velocity
+    rotated by that heading read the surge 2 % high (case 139: 0.996 against 0.975 m/s), so the
+    boat ran slow and left the 5 % band.  17 of the first 20 speed cases of seed 1 pass (14 on the
+    filtered surge; of 66: 52 against 43, seed 2 44 against 41)."""
+    assert _passed("mu_asv", "speed", 20) >= 17
