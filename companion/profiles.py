@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from companion.config.controller import Controller
+from companion.config.controller import GPS_FIX, POSITION_LAW, Controller
 from companion.control import seed002
 from companion.control.disturbance import observe, observe_with_rate, predict
 from companion.control.smc import SmcDiagnostics, heading_to_yaw_rate, position_smc, rate_smc
@@ -219,7 +219,7 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
 
 def _surge_measured(cfg: Controller, nav: NavEstimate) -> float:
     """The surge loop's measurement (the controller's ``surge_measurement``)."""
-    if cfg.surge_measurement == "gps_fix" and nav.fix_surge_m_s is not None:
+    if cfg.surge_measurement == GPS_FIX and nav.fix_surge_m_s is not None:
         return nav.fix_surge_m_s
     return nav.surge_m_s
 
@@ -232,7 +232,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
     surge_ref = None
     x_cmd = y_cmd = n_cmd = k_cmd = 0.0
     dofs: list[str] = []
-    obs: dict[str, tuple[float, float, float | None]] = {}
+    obs: dict[str, tuple] = {}
     flight: dict[str, tuple] = {}
     applied = internal.applied
     a_x, a_y, a_n = applied.get("X", 0.0), applied.get("Y", 0.0), applied.get("N", 0.0)
@@ -259,7 +259,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         _diag(diag, "lateral", d)
         diag["lateral_d"] = d_y
         dofs += ["X", "Y"]
-        if cfg.station.weathervane_time_constant_s > 0.0 and cfg.station.weathervane_law == "position":
+        if cfg.station.weathervane_time_constant_s > 0.0 and cfg.station.weathervane_law == POSITION_LAW:
             # the lateral loop's own correction: its command less the weather force it cancels
             sp = _weathervane_on_position(cfg.station, sp, x_cmd, y_cmd + d_y / m.t2, (m.m11 * d_x, d_y / m.t2),
                                           internal, dt, filt)
@@ -362,7 +362,7 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
     u, r = nav.surge_m_s, nav.yaw_rate_rad_s
     if profile == "station-keeping" and sp.hold_north_m is not None and cfg.station.law == "seed002":
         return _seed002_dps(m, cfg.station.seed002, nav, sp, internal, dt)
-    obs: dict[str, tuple[float, float, float | None]] = {}
+    obs: dict[str, tuple] = {}
     applied = internal.applied
     if profile == "station-keeping" and sp.hold_north_m is not None:
         e_x, _ = ned_to_body(nav.north_m - sp.hold_north_m, nav.east_m - sp.hold_east_m, nav.heading_rad)
@@ -378,7 +378,7 @@ def _identified(profile, m: FirstOrderModel, cfg, nav, sp, internal, dt):
         ref, ref_dot = _surge_reference(cfg, nav, sp.surge_m_s, internal, dt)
         surge_ref = ref
         g = cfg.surge
-        u = _filtered("surge", u, g.measurement_filter_s, internal, dt, filt)
+        u = _filtered("surge", _surge_measured(cfg, nav), g.measurement_filter_s, internal, dt, filt)
         gains["surge"], d_u = _first_order_rate("surge", "surge", g, u, ref, e_gain, tau, ints, internal, dt, obs,
                                                 diag, ref_dot)
         diag["surge_d"] = d_u

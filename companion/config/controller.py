@@ -24,7 +24,9 @@ class Profile(NamedEnum):
 PROFILES = tuple(p.value for p in Profile)
 BOUNDARY = ("sat", "sigmoid")
 LAWS = ("seed", "dob")
-SURGE_MEASUREMENTS = ("filtered", "gps_fix")
+GPS_FIX = "gps_fix"                      # surge_measurement: each fix's own velocity along the heading
+SURGE_MEASUREMENTS = ("filtered", GPS_FIX)
+POSITION_LAW = "position"                # weathervane_law: the heading as the lateral actuator
 LAW_DOC = ("dob (the default, the safe one): the disturbance observer's estimate is cancelled in the equivalent "
            "control and the model is evaluated on the reference (companion/control/disturbance.py); seed: the "
            "paper's law as written (the switching gain alone rejects what the model does not know, and its "
@@ -139,7 +141,7 @@ class StationKeeping:
                                                 "step's heading is below this, the step's heading stays; "
                                                 "position law: the weather's force at which the turn has its "
                                                 "full rate (less weather turns it by (F / this)^2)")
-    weathervane_law: str = choice(("weather", "position"), default="weather",
+    weathervane_law: str = choice(("weather", POSITION_LAW), default="weather",
                                   doc="weather: the bow turns towards the force that cancels the observers' "
                                       "estimates; position: it turns until the lateral position loop asks "
                                       "for no force (the heading is the lateral actuator; see profiles.py)")

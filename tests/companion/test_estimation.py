@@ -68,3 +68,14 @@ def test_the_fix_surge_is_unbiased_where_the_waves_swing_the_heading():
             fixed.append(est.fix_surge_m_s)
     assert abs(np.mean(fixed) - 1.0) < 0.01, np.mean(fixed)
     assert np.mean(filtered) < 0.985, np.mean(filtered)
+
+
+def test_the_surge_loop_reads_the_fix_only_where_the_controller_file_asks():
+    from dataclasses import replace
+
+    from companion.config.controller import load_controller
+    from companion.profiles import _surge_measured
+    est = replace(NavEstimate(x=(0.0, 0.0, 0.98, 0.0)), fix_surge_m_s=1.01)
+    assert _surge_measured(load_controller("mu_asv_station"), est) == 1.01          # gps_fix
+    assert _surge_measured(load_controller("otter_surge_heading"), est) == pytest.approx(0.98)   # filtered
+    assert _surge_measured(load_controller("mu_asv_station"), replace(est, fix_surge_m_s=None)) == pytest.approx(0.98)
