@@ -4,6 +4,7 @@ the run: the vehicle file is what init wrote and identify filled in."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -24,10 +25,22 @@ def _steps(speed_m_s: float) -> list[dict]:
             {"name": "heading +30", "surge_m_s": speed_m_s, "heading_deg": 30}]
 
 
+def _ahead_of_the_tests() -> None:
+    """The companion a little ahead of the test workers for the CPU, as on a boat computer where
+    nothing else competes with it (where allowed: root, or CAP_SYS_NICE).  Under --clock vehicle a
+    100 ms stall at 5x is 0.5 s of the firmware's time without attitude, which the companion
+    rightly stops on ("attitude stale"): the CI's 3 workers on 2 cores caused that once."""
+    try:
+        os.nice(-5)
+    except OSError:
+        pass
+
+
 def process_cli(env=None):
     """``companion ARGS`` as its own process (the real devices, the wall or vehicle clock)."""
     def cli(args: list[str], timeout_s: float) -> str:
-        r = subprocess.run(CLI + args, capture_output=True, text=True, timeout=timeout_s, env=env)
+        r = subprocess.run(CLI + args, capture_output=True, text=True, timeout=timeout_s, env=env,
+                           preexec_fn=_ahead_of_the_tests)
         assert r.returncode == 0, f"companion {args[0]} exited {r.returncode}: {r.stderr[-3000:]}"
         return r.stdout
     return cli
