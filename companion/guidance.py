@@ -20,6 +20,7 @@ class Setpoint:
     hold_north_m: float | None = None
     hold_east_m: float | None = None
     cross_track_m: float | None = None
+    heading_rate_rad_s: float = 0.0     # how fast heading_rad turns (a weathervane's): the heading loop's feed-forward
 
 
 @dataclass(frozen=True)

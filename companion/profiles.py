@@ -143,7 +143,8 @@ def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint, ints: di
     from math import radians
     h = cfg.heading
     r_d, ints["heading"] = heading_to_yaw_rate(nav.heading_rad, sp.heading_rad, h.gain_per_s,
-                                               radians(h.max_yaw_rate_deg_s), ints["heading"], h.integral_per_s, dt)
+                                               radians(h.max_yaw_rate_deg_s), ints["heading"], h.integral_per_s, dt,
+                                               sp.heading_rate_rad_s)
     return r_d
 
 
@@ -178,7 +179,8 @@ WEATHERVANE_SIGN_HYSTERESIS_N = 1.0   # the along force must pass this the other
 
 
 def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float, weather_n: tuple[float, float],
-                             internal: ControlInternal, dt: float, store: dict[str, float]) -> Setpoint:
+                             lateral_error_m: float, internal: ControlInternal, dt: float,
+                             store: dict[str, float]) -> Setpoint:
     """Weathervaning as the lateral actuator: a hull that pushes sideways only weakly (the mu_asv's
     bow thruster also yaws it, and its mains serve surge alone) moves sideways by turning its
     strong along force.  The held heading turns at
@@ -210,11 +212,18 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
     # in light weather the heading matters little and the lateral loop's correction is mostly GPS
     # noise: integrated at full rate it walked the calm-water heading 50-180 deg in 150 s
     weather = _filtered("weather_f", math.hypot(*weather_n), WEATHER_FORCE_FILTER_S, internal, dt, store)
-    authority = min(1.0, weather / st.weathervane_min_force_n) ** 2 if st.weathervane_min_force_n > 0.0 else 1.0
+    share = weather / st.weathervane_min_force_n if st.weathervane_min_force_n > 0.0 else 1.0
+    if st.weathervane_error_dead_band_m > 0.0:
+        # ... but a lateral error beyond what GPS noise makes in calm water (p95 0.27-0.37 m) is no
+        # noise: a weak current under the weather threshold (campaign case 168, 0.03 m/s across the
+        # bow in 0.8 m/s wind) drifted the boat 3.4 m while the heading barely turned
+        error = _filtered("weather_e", lateral_error_m, WEATHER_FORCE_FILTER_S, internal, dt, store)
+        share = max(share, abs(error) / st.weathervane_error_dead_band_m - 1.0)
+    authority = min(1.0, share) ** 2
     rate = authority * math.atan2(sign * fy, abs(fx) + st.weathervane_reference_force_n) / st.weathervane_time_constant_s
     held = wrap_pi(held + dt * rate)
     store["weather_heading"], store["weather_step"], store["weather_sign"] = held, step, sign
-    return evolve(sp, heading_rad=held)
+    return evolve(sp, heading_rad=held, heading_rate_rad_s=rate)
 
 
 def _surge_measured(cfg: Controller, nav: NavEstimate) -> float:
@@ -262,7 +271,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         if cfg.station.weathervane_time_constant_s > 0.0 and cfg.station.weathervane_law == POSITION_LAW:
             # the lateral loop's own correction: its command less the weather force it cancels
             sp = _weathervane_on_position(cfg.station, sp, x_cmd, y_cmd + d_y / m.t2, (m.m11 * d_x, d_y / m.t2),
-                                          internal, dt, filt)
+                                          e_y, internal, dt, filt)
             diag["weather_heading"] = sp.heading_rad
         elif cfg.station.weathervane_time_constant_s > 0.0:   # the force that cancels the weather
             sp = _weathervane(cfg.station, sp, -m.m11 * d_x, -d_y / m.t2, internal, dt, filt)

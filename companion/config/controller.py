@@ -148,6 +148,11 @@ class StationKeeping:
     weathervane_position_gain: float = number(0.0, 1000.0, default=8.0,
                                               doc="weathervane_law position: the lateral position loop's force "
                                                   "is taken this many times over against the along force")
+    weathervane_error_dead_band_m: float = number(0.0, 100.0, default=0.0,
+                                                  doc="weathervane_law position: a lateral position error (its "
+                                                      "2 s mean) beyond this turns the bow whatever the weather, "
+                                                      "by (e / this - 1)^2, fully at twice it (the larger of this "
+                                                      "and the weather's share counts); 0 = the weather's force alone")
     weathervane_reference_force_n: float = number(0.1, 1e5, default=5.0,
                                                   doc="weathervane_law position: added to the along force, so "
                                                       "that with little along force the turn stays gentle")

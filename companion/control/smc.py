@@ -90,11 +90,14 @@ def position_smc(e: float, e_dot: float, f: float, b: float, g: PositionSmc, int
 
 
 def heading_to_yaw_rate(heading: float, heading_d: float, gain_per_s: float, max_rate: float,
-                        integral: float = 0.0, integral_per_s: float = 0.0, dt: float = 0.0) -> tuple[float, float]:
-    """Outer heading loop: a saturated PI yaw-rate set-point for the inner rate SMC.
+                        integral: float = 0.0, integral_per_s: float = 0.0, dt: float = 0.0,
+                        heading_d_rate: float = 0.0) -> tuple[float, float]:
+    """Outer heading loop: a saturated PI yaw-rate set-point for the inner rate SMC, plus the
+    set-point's own rate as feed-forward (a proportional loop alone lags a turning set-point by
+    rate / gain: 4 deg at 3 deg/s and 0.8 /s).
     Returns (r_d, new integral of the heading error, rad s); |ki integral| <= max_rate."""
     e = wrap_pi(heading_d - heading)
-    r = gain_per_s * e + integral_per_s * integral
+    r = gain_per_s * e + integral_per_s * integral + heading_d_rate
     r_sat = max(-max_rate, min(max_rate, r))
     if integral_per_s > 0.0 and r_sat == r:
         bound = max_rate / integral_per_s

@@ -60,6 +60,17 @@ source: >
   now 0.33-1.1 m over seeds 1-3).  Of the gains, 8 / 5 N / 20 s passed the most of the campaign's
   first 30 station cases on seeds 1 and 2 (G 4 or 12-16, F_ref 2.5-3 or 10, T 15 or 30: fewer; a
   faster turn costs the heading, a slower one the position).
+  weathervane_error_dead_band_m 0.4: under 5 N of weather the turn had almost no authority, so a
+  weak current drifted the boat metres (campaign case 168, 0.03 m/s across the bow in 0.8 m/s
+  wind: p95 3.4 m; case 186, dead calm but 0.03 m/s: 2.2 m); a lateral error beyond 0.4 m (what
+  GPS noise leaves in calm water: p95 0.27-0.37 m) now gives it authority, fully at 0.8 m.  Calm
+  water unchanged (heading within 2.2 deg); the campaign's 67 station cases (seed 1): cases over
+  1.5 m 12 -> 5, median p95 0.92 -> 0.76 m, p90 2.3 -> 1.4 m.  With authority from the error alone
+  (|e| / 0.3 m, no dead band) the heading walked round in calm water (seed 2: 360 deg in 150 s).  The held heading's
+  rate is fed forward to the heading loop (a proportional loop lags a turning set-point by rate /
+  gain): the campaign's station heading failures 8 -> 0.  A proportional part of the turn
+  (the bow pointed further at once) passed 13-22 of 67 but lost the heading over the lossy link
+  (p95 6-8 deg against 2): not used.
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
@@ -74,6 +85,7 @@ station:
   weathervane_time_constant_s: 20.0
   weathervane_law: position
   weathervane_position_gain: 8.0
+  weathervane_error_dead_band_m: 0.4
   weathervane_reference_force_n: 5.0
   thruster_dead_zone: 0.02
   lateral_weight: 0.05

@@ -43,16 +43,19 @@ def _law(cfg, law: str):
 
 def test_a_weak_current_across_the_hull_turns_the_bow_the_weather_law_never_did():
     """0.1 m/s on the beam, no wind: under 5 N across the bow, so the former law never turned and
-    the boat sat 6-7 m down-current; the position law turns the bow into it and holds."""
+    the boat sat 6-7 m down-current; the position law turns the bow into it and holds.  Below the
+    weather's threshold the turn has its authority from the lateral error beyond 0.4 m
+    (weathervane_error_dead_band_m), so the bow rests short of the current's bearing once the
+    error is inside that (without it: 2.1 m, bow within 2 deg of -90, the drift while it turned)."""
     cfg = load_controller("mu_asv_station")
     weak = EnvironmentConfig(current_speed_m_s=0.1, current_to_deg=90.0)
     for seed in (1, 2):
         on_m, on_heading = _hold(cfg, weak, seed)
         old_m, old_heading = _hold(_law(cfg, "weather"), weak, seed)
         print(f"seed {seed}: position law p95 {on_m:.2f} m, bow {on_heading:.0f} deg; weather law {old_m:.2f} m, {old_heading:.0f} deg")
-        assert on_m < 3.0, on_m                 # measured 2.1, 2.1 m (the drift while the bow turns 90 deg)
-        assert old_m > 5.0, old_m               # measured 7.6, 6.9 m
-        assert abs(on_heading + 90.0) < 10.0, on_heading
+        assert on_m < 1.0, on_m                 # measured 0.80, 0.80 m
+        assert old_m > 5.0, old_m               # measured 7.6, 6.8 m
+        assert abs(on_heading + 90.0) < 20.0, on_heading   # measured -83, -75 deg
 
 
 def test_in_calm_water_the_heading_stays():
@@ -78,3 +81,18 @@ def test_the_campaigns_station_cases_stay_within_a_metre_where_the_weather_law_d
     p95 = sorted(campaign.run_case(c)["metrics"]["p95_m"] for c in cases)
     print("station p95 m:", [round(x, 2) for x in p95])
     assert p95[-1] < 1.5 and p95[3] < 1.0 and p95[0] < 0.6
+
+
+def test_a_current_under_the_weather_threshold_no_longer_drifts_the_boat_metres(monkeypatch):
+    """Campaign cases 168 (0.03 m/s across the bow in 0.8 m/s wind) and 186 (dead calm, 0.03 m/s):
+    under 5 N of weather the turn had (F / 5 N)^2 of its rate and the boat drifted 3.4 and 2.2 m
+    (p95 after 60 s); a lateral error beyond 0.4 m now gives it authority."""
+    from sitl import campaign
+    cases = {c.index: c for c in campaign.draw_cases("mu_asv", 187, seed=1)}
+    p95 = {i: campaign.run_case(cases[i])["metrics"]["p95_m"] for i in (168, 186)}
+    print("p95 m:", p95)
+    assert p95[168] < 0.9 and p95[186] < 0.9, p95       # measured 0.68, 0.65 m
+    cfg = load_controller("mu_asv_station")
+    without = replace(cfg, station=replace(cfg.station, weathervane_error_dead_band_m=0.0))
+    monkeypatch.setattr(campaign, "load_controller", lambda name: without)
+    assert campaign.run_case(cases[168])["metrics"]["p95_m"] > 2.5        # measured 3.4 m

@@ -83,3 +83,13 @@ def test_heading_loop():
     assert r == 0.3 and z == 1.0
     _, z = heading_to_yaw_rate(0.0, e, 0.01, 1.0, 9.9, 0.1, 1.0)
     assert z == pytest.approx(1.0 / 0.1)                # |ki z| <= the maximum rate
+
+
+def test_heading_loop_feeds_the_set_points_own_rate_forward():
+    """A set-point turning at 3 deg/s (a weathervane's) asks that rate with no error left to drive
+    it (a proportional loop alone rests rate / gain behind: 3.75 deg at 0.8 /s), saturated as
+    the rest."""
+    turning = math.radians(3.0)
+    assert heading_to_yaw_rate(0.0, 0.0, 0.8, 1.0, heading_d_rate=turning)[0] == pytest.approx(turning)
+    assert heading_to_yaw_rate(0.0, turning / 0.8, 0.8, 1.0)[0] == pytest.approx(turning)
+    assert heading_to_yaw_rate(0.0, math.radians(20), 0.8, 0.3, heading_d_rate=turning)[0] == 0.3
