@@ -75,12 +75,13 @@ def test_the_campaigns_station_cases_stay_within_a_metre_where_the_weather_law_d
     """The first 8 station cases of `sitl evaluate --campaign` (seed 1: wind to 12 m/s, currents to
     0.4 m/s from any side, plant mismatch, GPS noise x1-2, 120 ms delay).  The 0.5 m target is
     still missed in most (the 2 s drive's position loops are soft), but the drift is gone:
-    p95 0.50-1.13 m, median 0.93 m, where the weather law left 2.5-8.1 m (median 4.9 m)."""
+    p95 0.51-1.06 m, median 0.78 m (0.50-1.13 m, median 0.93 m without the error dead band and
+    the heading feed-forward), where the weather law left 2.5-8.1 m (median 4.9 m)."""
     from sitl import campaign
     cases = [c for c in campaign.draw_cases("mu_asv", 24, seed=1) if c.task == "station"][:8]
     p95 = sorted(campaign.run_case(c)["metrics"]["p95_m"] for c in cases)
     print("station p95 m:", [round(x, 2) for x in p95])
-    assert p95[-1] < 1.5 and p95[3] < 1.0 and p95[0] < 0.6
+    assert p95[-1] < 1.2 and p95[3] < 0.8 and p95[0] < 0.6
 
 
 def test_a_current_under_the_weather_threshold_no_longer_drifts_the_boat_metres(monkeypatch):
