@@ -6,8 +6,9 @@ to the ground station and the .tlog, as they came.  pymavlink's parser decodes e
 into a message object, which is most of a tick's link cost.  ``FrameSplitter`` instead cuts
 the bytes into frames by their headers, checks each frame's CRC (CRC-16/MCRF4XX over the
 header and payload plus the message's CRC_EXTRA, in C through ``binascii``), and hands back
-the raw bytes with the message id; the link decodes only the ids it wants with pymavlink's
-decoder and keeps the others as ``RawFrame``, which the router and the .tlog use unchanged.
+the raw bytes with the message id; the link decodes only the ids it wants (``decode``:
+pymavlink's message objects, built without re-checking what the splitter checked) and keeps
+the others as ``RawFrame``, which the router and the .tlog use unchanged.
 
 Framing (mavlink.io, "Packet Serialization"): MAVLink 1: 0xFE, len, seq, sysid, compid,
 msgid (1 byte), payload, CRC (2); MAVLink 2: 0xFD, len, incompat_flags, compat_flags, seq,
@@ -25,6 +26,7 @@ no CRC_EXTRA to check against: it is passed on whole, as pymavlink passes its
 from __future__ import annotations
 
 import binascii
+import operator
 import re
 import struct
 
@@ -111,6 +113,74 @@ class RawFrame:
         return f"RawFrame({self.get_type()} from {self.src_system}/{self.src_component}, {len(self.buf)} bytes)"
 
 
+class _Layout:
+    """How one message's payload becomes its constructor's arguments, worked out once from
+    pymavlink's class (what ``MAVLink.decode`` works out on every call): the wire-order fields
+    put back in declaration order (``orders``) and the char arrays (``Ns`` tokens) to cut at
+    their first NUL."""
+
+    __slots__ = ("cls", "unpack_from", "size", "reorder", "strings")
+
+    def __init__(self, cls):
+        self.cls, self.unpack_from, self.size = cls, cls.unpacker.unpack_from, cls.unpacker.size
+        tokens = re.findall(r"\d*[a-zA-Z?]", cls.unpacker.format.lstrip("<>=!@"))
+        orders = list(cls.orders)
+        getter = operator.itemgetter(*orders)
+        self.reorder = getter if len(orders) > 1 else (lambda t, g=getter: (g(t),))
+        self.strings = tuple(i for i, k in enumerate(orders) if tokens[k].endswith("s"))
+
+
+def _layout(cls) -> _Layout | None:
+    """None for a message with numeric arrays (pymavlink groups their elements into lists:
+    those few go through its own decoder)."""
+    return _Layout(cls) if all(n == 1 for n in cls.lengths) else None
+
+
+_LAYOUTS = {i: _layout(c) for i, c in mavlink2.mavlink_map.items()}
+_HEADER = mavlink2.MAVLink_header
+
+
+def decode(mav, frame: RawFrame):
+    """``mav.decode(bytearray(frame.buf))`` for a frame the splitter has cut and CRC-checked, on
+    a link without a signing key: the same message object (its fields, ``_header``, ``_msgbuf``,
+    ``_payload``, ``_crc``, and the signing counter pymavlink keeps), without pymavlink's generic
+    walk that checks the length and the CRC again, slices the buffer four times and reorders the
+    fields in a Python loop (most of a tick's decoding cost).  A link with a key, an unknown id
+    and a message with arrays go through ``mav.decode`` itself."""
+    layout = _LAYOUTS.get(frame.msgid)
+    if layout is None or mav.signing.secret_key is not None:
+        return mav.decode(bytearray(frame.buf))
+    buf, hlen, plen = frame.buf, frame.header_len, frame.payload_len
+    signed = hlen == HEADER_V2 and buf[2] & IFLAG_SIGNED
+    if signed:
+        mav.signing.sig_count += 1
+    # MAVLink 2 cuts the payload's trailing zeros (and a sender with an older dialect sends fewer
+    # extension fields, a newer one more): padded with zeros, read to the length this dialect knows
+    payload = buf[hlen:hlen + plen]
+    if plen < layout.size:
+        payload += bytes(layout.size - plen)
+    fields = layout.reorder(layout.unpack_from(payload))
+    if layout.strings:
+        fields = list(fields)
+        for i in layout.strings:
+            fields[i] = fields[i].rstrip(b"\x00")
+    try:
+        m = layout.cls(*fields)
+    except Exception as exc:
+        raise mavlink2.MAVError(f"Unable to instantiate MAVLink message of type {layout.cls} : {exc}") from exc
+    msgbuf = bytearray(buf)
+    tail = CRC_LEN + (SIGNATURE_LEN if signed else 0)
+    m._signed = False
+    m._msgbuf = msgbuf
+    m._payload = msgbuf[6:-tail]   # sic: pymavlink's offset, for MAVLink 1 and 2 alike
+    m._crc = buf[hlen + plen] | (buf[hlen + plen + 1] << 8)
+    if hlen == HEADER_V2:
+        m._header = _HEADER(frame.msgid, buf[2], buf[3], plen, frame.seq, frame.src_system, frame.src_component)
+    else:
+        m._header = _HEADER(frame.msgid, 0, 0, plen, frame.seq, frame.src_system, frame.src_component)
+    return m
+
+
 class FrameSplitter:
     """Bytes in, whole CRC-checked frames out: ``split(data)`` returns the frames completed by
     ``data`` as ``RawFrame`` (in order) and keeps an incomplete tail for the next call."""
@@ -159,7 +229,7 @@ class FrameSplitter:
             known = _MESSAGES.get(msgid)
             if known is not None:
                 end = i + hlen + plen
-                crc = crc_mcrf4xx(known[1], crc_mcrf4xx(buf[i + 1:end]))
+                crc = crc_mcrf4xx(buf[i + 1:end] + known[1])   # header and payload, then CRC_EXTRA
                 if crc != buf[end] | (buf[end + 1] << 8):
                     self.bad_crc += 1
                     i += 1            # resynchronise just after this false or damaged start

@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from companion import statustext
 from companion.runtime.clock import wall_clock
-from companion.runtime.framing import FrameSplitter, RawFrame
+from companion.runtime.framing import FrameSplitter, RawFrame, decode
 
 log = logging.getLogger("companion")
 
@@ -277,15 +277,16 @@ class AutopilotLink:
         return self._accept(self._splitter.split(data) if data else [])
 
     def _accept(self, raw: list[RawFrame]) -> list:
-        """The frames of one read: the wanted ones decoded by pymavlink (it checks the CRC again
-        and the signature), the others kept whole; each accepted frame to the .tlog as it came.
+        """The frames of one read: the wanted ones decoded into pymavlink's messages
+        (``framing.decode``; with a signing key by pymavlink itself, which checks the signature),
+        the others kept whole; each accepted frame to the .tlog as it came.
         Returns the decoded messages; ``frames`` holds every accepted frame in order."""
         mav, wanted, now = self.conn.mav, self.decode_ids, None
         out, frames = [], []
         for f in raw:
             if wanted is None or f.msgid in wanted:
                 try:
-                    msg = mav.decode(bytearray(f.buf))
+                    msg = decode(mav, f)
                 except Exception as exc:  # a malformed frame (or a bad signature) must never stop the loop
                     log.debug("link %s: %s dropped: %s", self.url, f.get_type(), exc)
                     continue

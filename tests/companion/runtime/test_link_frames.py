@@ -16,7 +16,7 @@ from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle
 from companion.runtime.app import Companion
 from companion.runtime.clock import WallClock
-from companion.runtime.framing import FrameSplitter, RawFrame, crc_mcrf4xx
+from companion.runtime.framing import FrameSplitter, RawFrame, crc_mcrf4xx, decode
 from companion.runtime.link import AutopilotLink, GcsLink
 from companion.runtime.operator import Operator
 from companion.runtime.telemetry import Telemetry
@@ -131,6 +131,65 @@ def test_target_fields_of_an_undecoded_frame_are_read_from_its_payload():
     # MAVLink 2 cuts trailing zero bytes: a target of 0 at the end of the payload is not on the wire
     f = FrameSplitter().split(_frame(mav, mav.mission_request_list_encode(255, 0, 0)))[0]
     assert f.payload_len < 4 and (f.target_system, f.target_component) == (255, 0)
+
+
+def _same(a, b) -> bool:
+    """Field values equal, NaN to NaN (random payload bytes make NaN floats)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (a != a and b != b)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return type(a) is type(b) and a == b
+
+
+def _state(m) -> dict:
+    d = dict(vars(m))
+    d["_header"] = dict(vars(d["_header"]))
+    return d
+
+
+@pytest.mark.parametrize("v1", [False, True], ids=["mavlink2", "mavlink1"])
+def test_the_links_decoder_builds_pymavlinks_message_for_every_message_of_the_dialect(v1):
+    """``framing.decode`` against ``MAVLink.decode`` on the same frames: every attribute of the
+    message and of its header, for every message id (random payloads, cut short as MAVLink 2
+    cuts trailing zeros, signed frames on a link without a key), and the same signing count."""
+    rng = random.Random(5)
+    sender = _encoder(sysid=3, compid=1)
+    signer = _encoder(sysid=3, compid=1, key=KEY, timestamp=3_000_000_000)
+    ours, ref = mavlink2.MAVLink(None), mavlink2.MAVLink(None)
+    checked = 0
+    for msgid, cls in sorted(mavlink2.mavlink_map.items()):
+        if v1 and msgid > 255:
+            continue
+        for case in range(4):
+            size = cls.unpacker.size
+            payload = bytes(rng.randrange(256) for _ in range(size))
+            if case == 1:      # zeros at the end: cut on a MAVLink 2 wire
+                payload = (payload[:rng.randrange(1, size + 1)] + bytes(size))[:size]
+            elif case == 2 and v1:    # a sender whose dialect has fewer (extension) fields
+                payload = payload[:rng.randrange(1, size + 1)]
+            elif case == 2:           # one whose dialect has more
+                payload = (payload + bytes(rng.randrange(1, 256) for _ in range(3)))[:255]
+            mav = signer if case == 3 and not v1 else sender
+            # the wire bytes of this payload: pymavlink's own framing of it
+            frame = bytes(mavlink2.MAVLink_message._pack(_Raw(msgid, cls), mav, cls.crc_extra, payload,
+                                                         force_mavlink1=v1))
+            mav.seq = (mav.seq + 1) % 256
+            split = FrameSplitter().split(frame)
+            assert len(split) == 1, (cls.msgname, case)
+            want, got = ref.decode(bytearray(frame)), decode(ours, split[0])
+            a, b = _state(got), _state(want)
+            assert a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a), (cls.msgname, case)
+            checked += 1
+    assert ours.signing.sig_count == ref.signing.sig_count
+    assert checked > 4 * 200 if not v1 else checked > 4 * 150
+
+
+class _Raw(mavlink2.MAVLink_message):
+    """Just enough of a message for pymavlink's ``_pack`` to frame a payload given as bytes."""
+
+    def __init__(self, msgid, cls):
+        super().__init__(msgid, cls.msgname)
 
 
 def test_the_decoded_set_covers_every_message_the_companion_reads():
