@@ -77,6 +77,9 @@ _RC_OVERRIDE = mavlink2.MAVLink_rc_channels_override_message
 _RC_OVERRIDE_HEADER = struct.Struct("<BBBBBBBHB")
 _RC_OVERRIDE_ID = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE
 _RC_OVERRIDE_CRC_EXTRA = bytes((_RC_OVERRIDE.crc_extra,))
+_CRC = struct.Struct("<H")
+_WIRE_V2 = float(mavlink2.WIRE_PROTOCOL_VERSION) == 2.0   # the dialect's, fixed at import
+CHANNEL_FIELDS = {ch: f"chan{ch}_raw" for ch in range(1, 19)}
 
 
 class RcOverrideMessage(_RC_OVERRIDE):
@@ -88,7 +91,7 @@ class RcOverrideMessage(_RC_OVERRIDE):
     ``get_msgbuf()`` as for any message."""
 
     def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        if force_mavlink1 or mav.signing.sign_outgoing or float(mavlink2.WIRE_PROTOCOL_VERSION) != 2.0:
+        if force_mavlink1 or mav.signing.sign_outgoing or not _WIRE_V2:
             return super().pack(mav, force_mavlink1)
         payload = self.unpacker.pack(self.chan1_raw, self.chan2_raw, self.chan3_raw, self.chan4_raw, self.chan5_raw,
                                      self.chan6_raw, self.chan7_raw, self.chan8_raw, self.target_system,
@@ -98,8 +101,8 @@ class RcOverrideMessage(_RC_OVERRIDE):
         payload = payload.rstrip(b"\0") or payload[:1]   # MAVLink 2 drops trailing zeros (at least 1 byte stays)
         frame = _RC_OVERRIDE_HEADER.pack(0xFD, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
                                          _RC_OVERRIDE_ID & 0xFFFF, _RC_OVERRIDE_ID >> 16) + payload
-        crc = crc_mcrf4xx(_RC_OVERRIDE_CRC_EXTRA, crc_mcrf4xx(frame[1:]))
-        frame += struct.pack("<H", crc)
+        crc = crc_mcrf4xx(frame[1:] + _RC_OVERRIDE_CRC_EXTRA)   # header and payload, then CRC_EXTRA
+        frame += _CRC.pack(crc)
         self._payload, self._crc, self._msgbuf = payload, crc, bytearray(frame)
         return frame
 
@@ -130,17 +133,32 @@ class Backend:
 
 
 class RcChannelsBackend(Backend):
-    """Shared by rc-override and rc-passthrough: build the 18 channel values, then release them."""
+    """Shared by rc-override and rc-passthrough: build the 18 channel values, then release them.
+
+    The command is one RC_CHANNELS_OVERRIDE per backend, refilled on every tick: the channels
+    a backend drives follow from the servo functions alone, so each tick writes the same two to
+    six fields and the others stay as built (1-8 "no change", 9-18 0: ignored), instead of a new
+    pymavlink message of 20 fields 50-100 times a second."""
+
+    def __init__(self, channels, params, frame):
+        super().__init__(channels, params, frame)
+        self._command = _override(1, [NO_CHANGE] * 8 + [0] * 10)
+        self._driven: frozenset[int] = frozenset()
 
     def _channels(self, pwm) -> dict[int, int]:
         raise NotImplementedError
 
     def messages(self, mav, target, pwm):
-        values = [NO_CHANGE] * 8 + [0] * 10
-        for ch, v in self._channels(pwm).items():
-            values[ch - 1] = int(v)
-            self.touched.add(ch)
-        return [_override(target, values)]
+        msg, out = self._command, self._channels(pwm)
+        if out.keys() != self._driven:   # first tick (or, never seen, a backend that drives others now)
+            for ch in self._driven - out.keys():
+                setattr(msg, CHANNEL_FIELDS[ch], NO_CHANGE if ch <= 8 else 0)
+            self._driven = frozenset(out)
+            self.touched.update(out)
+        msg.target_system = target
+        for ch, v in out.items():
+            setattr(msg, CHANNEL_FIELDS[ch], int(v))
+        return (msg,)
 
     def release(self, mav, target):
         values = [NO_CHANGE] * 8 + [0] * 10

@@ -46,3 +46,29 @@ def test_a_signed_link_gets_pymavlinks_signed_frame():
     rx.signing.secret_key = key
     m = rx.parse_buffer(frame)[0]
     assert m.get_type() == "RC_CHANNELS_OVERRIDE" and m._signed and rx.signing.goodsig_count == 1
+
+
+def test_the_backends_refilled_message_is_the_frame_a_new_one_would_be():
+    """The backend refills one RC_CHANNELS_OVERRIDE each tick: frame for frame what a message
+    built afresh from the tick's values gives, a release in between included."""
+    import random
+
+    from companion.runtime.output import AutopilotParams, RcOverrideBackend
+
+    params = AutopilotParams({"SERVO1_FUNCTION": 73, "SERVO2_FUNCTION": 74, "SERVO3_FUNCTION": 54})
+    backend = RcOverrideBackend((1, 2, 3), params, "boat")
+    ours, ref = _Wire(), _Wire()
+    a = mavlink2.MAVLink(ours, srcSystem=255, srcComponent=191)
+    b = mavlink2.MAVLink(ref, srcSystem=255, srcComponent=191)
+    rng = random.Random(2)
+    for tick in range(300):
+        pwm = tuple(rng.uniform(1100.0, 1900.0) for _ in range(3))
+        release = tick % 97 == 50
+        for m in backend.release(a, 7) if release else backend.messages(a, 7, pwm):
+            a.send(m)
+        values = [65535] * 8 + [0] * 10      # the tick's message as built afresh
+        for ch, v in backend._channels(pwm).items():
+            values[ch - 1] = 0 if release else int(v)
+        b.send(RcOverrideMessage(7, 1, *values))
+    assert ours.sent == ref.sent
+    assert {i for i, v in enumerate(values, 1) if v != (65535 if i <= 8 else 0)} == {1, 3, 4}
