@@ -94,6 +94,15 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return min(max(x, lo), hi)
 
 
+def _dot(row, values) -> float:
+    """sum(a * x for a, x in zip(row, values)): the same sum in the same order (from 0.0, as
+    ``sum`` starts), without a generator per call."""
+    acc = 0.0
+    for a, x in zip(row, values):
+        acc += a * x
+    return acc
+
+
 class ForceAllocator:
     """Pure apart from its model of the actuators' own state (thruster and fin lags), which it returns.
 
@@ -159,6 +168,10 @@ class ForceAllocator:
         self._fast_idx = tuple(i for i in self._all if not self.slow[i])
         self._slow_gain = tuple(self._lags[i] / response_time_s for i in self._slow_idx)
         self._b_rows = tuple(tuple(row) for row in self.b_static.tolist())
+        # per actuator set, its limits (the solve's clip), and each actuator's force -> PWM
+        self._bounds = {idx: (tuple(self._lo[i] for i in idx), tuple(self._hi[i] for i in idx))
+                        for idx in (self._all, self._slow_idx, self._fast_idx)}
+        self._to_pwm = tuple(self._pwm_function(i) for i in self._all)
         self._cache: dict = {}
         self._decay: dict = {}
         self._weight_cache: dict = {}
@@ -206,10 +219,15 @@ class ForceAllocator:
             if key is not None:
                 self._cache[key] = gain
         t0, t1, t2, t3 = tau
-        u = [g0 * t0 + g1 * t1 + g2 * t2 + g3 * t3 for g0, g1, g2, g3 in gain]
-        lo, hi = [self._lo[i] for i in idx], [self._hi[i] for i in idx]
-        if (self.steering_priority < 1.0 and t2 != 0.0
-                and any(x < low or x > high for x, low, high in zip(u, lo, hi))):
+        lo, hi = self._bounds[idx]
+        u, fits = [], True
+        for (g0, g1, g2, g3), low, high in zip(gain, lo, hi):
+            x = g0 * t0 + g1 * t1 + g2 * t2 + g3 * t3
+            fits = fits and not (x < low or x > high)
+            u.append(x)
+        if fits:
+            return u
+        if self.steering_priority < 1.0 and t2 != 0.0:
             u = self._yaw_shed(gain, [b_rows[N_INDEX][i] for i in idx], tau, lo, hi)
         return [_clip(x, low, high) for x, low, high in zip(u, lo, hi)]
 
@@ -244,7 +262,8 @@ class ForceAllocator:
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
                  thrust_state: tuple[float, ...], dt: float) -> tuple[AllocationResult, tuple[float, ...]]:
         tau = (float(tau[0]), float(tau[1]), float(tau[2]), float(tau[3]))
-        if self.static_geometry:
+        static = self.static_geometry   # the solution matrices are cached only while the geometry is fixed
+        if static:
             b, b_rows = self.b_static, self._b_rows
         else:
             # nearly stopped (or going slow astern) the rudder is taken at the floor speed ahead
@@ -252,46 +271,58 @@ class ForceAllocator:
             b = self._b(rudder_u)
             b_rows = tuple(tuple(row) for row in b.tolist())
         w = self._weights(dofs)
-
-        def ck(stage: str):  # the solution matrices stay valid only while the geometry does
-            return (stage, dofs) if self.static_geometry else None
         lo, hi, ts = self._lo, self._hi, thrust_state
         slow, fast = self._slow_idx, self._fast_idx
-        # with slow thrusters every actuator is solved again below (slow ones alone, then the fast
-        # ones on what the slow leave): the split over all of them would only be overwritten
-        u_all = self._solve(self._all, b, b_rows, w, tau, ck("all")) if not slow else [0.0] * len(ts)
         decay = self._decays(dt)
-        u_cmd = list(u_all)
-        if slow:
+        if not slow:
+            u_all = self._solve(self._all, b, b_rows, w, tau, ("all", dofs) if static else None)
+            u_cmd = list(u_all)
+        else:
             # Slow thrusters serve surge only (a slow differential would fight the fast yaw loop):
             # solve them with the other DOFs de-weighted, then overdrive them so their modelled
-            # thrust reaches the target in response_time_s; the fast ones fill in the rest.
+            # thrust reaches the target in response_time_s; the fast ones fill in the rest.  Every
+            # actuator is solved here (the slow ones alone, then the fast ones on what the slow
+            # leave): a split over all of them would only be overwritten
+            u_all, u_cmd = [0.0] * len(ts), [0.0] * len(ts)
             w_slow = self._weights(dofs, surge_only=True)  # min-norm: no differential
-            for i, x in zip(slow, self._solve(slow, b, b_rows, w_slow, tau, ck("slow"))):
+            for i, x in zip(slow, self._solve(slow, b, b_rows, w_slow, tau, ("slow", dofs) if static else None)):
                 u_all[i] = x
-            predicted_slow = []
+            predicted = [0.0] * len(ts)   # the slow ones' modelled thrust after this tick
             for i, gain in zip(slow, self._slow_gain):
                 u_cmd[i] = _clip(ts[i] + (u_all[i] - ts[i]) * gain, lo[i], hi[i])
-                predicted_slow.append(ts[i] + (u_cmd[i] - ts[i]) * decay[i])
+                predicted[i] = ts[i] + (u_cmd[i] - ts[i]) * decay[i]
             if fast:
-                residual = tuple(t - sum(row[i] * p for i, p in zip(slow, predicted_slow))
-                                 for t, row in zip(tau, b_rows))
-                for i, x in zip(fast, self._solve(fast, b, b_rows, w, residual, ck("fast"))):
+                key = ("fast", dofs) if static else None
+                residual, rest = [], []   # tau less what the slow ones give now, and once they have arrived
+                for t, row in zip(tau, b_rows):
+                    now_n = arrived = 0.0
+                    for i in slow:
+                        now_n += row[i] * predicted[i]
+                        arrived += row[i] * u_all[i]
+                    residual.append(t - now_n)
+                    rest.append(t - arrived)
+                for i, x in zip(fast, self._solve(fast, b, b_rows, w, residual, key)):
                     u_cmd[i] = x
                 # what the fast ones would give once the slow ones have arrived
-                rest = tuple(t - sum(row[i] * u_all[i] for i in slow) for t, row in zip(tau, b_rows))
-                for i, x in zip(fast, self._solve(fast, b, b_rows, w, rest, ck("fast"))):
+                for i, x in zip(fast, self._solve(fast, b, b_rows, w, rest, key)):
                     u_all[i] = x
-        if self._has_lead:
-            u_cmd = [_clip(s + (u - s) * k, low, high) for u, s, k, low, high in zip(u_cmd, ts, self._lead, lo, hi)]
-        u_cmd = [0.0 if abs(u) < dz else u for u, dz in zip(u_cmd, self._dead_zone)]
-        new_state = tuple(s + (u - s) * d for u, s, d in zip(u_cmd, ts, decay))
-        achieved = tuple(sum(bi * x for bi, x in zip(row, new_state)) for row in b_rows)
+        lead, dead_zone = self._lead, self._dead_zone
+        new_state = []
+        for i, s in enumerate(ts):
+            u = u_cmd[i]
+            if self._has_lead:
+                u = _clip(s + (u - s) * lead[i], lo[i], hi[i])
+            if abs(u) < dead_zone[i]:
+                u = 0.0
+            u_cmd[i] = u
+            new_state.append(s + (u - s) * decay[i])
+        new_state = tuple(new_state)
+        achieved = tuple(_dot(row, new_state) for row in b_rows)
         limits = {}
         for d, t, row in zip(DOFS, tau, b_rows):
-            sh = t - sum(bi * x for bi, x in zip(row, u_all))   # the shortfall once the actuators arrive
+            sh = t - _dot(row, u_all)   # the shortfall once the actuators arrive
             limits[d] = 0 if abs(sh) <= 0.02 * abs(t) + 1e-6 else (1 if sh > 0 else -1)
-        pwm = tuple(self._pwm(i, v) for i, v in enumerate(u_cmd))
+        pwm = tuple(to_pwm(u) for to_pwm, u in zip(self._to_pwm, u_cmd))
         return AllocationResult(pwm, limits, tuple(u_cmd), achieved, dict(zip(DOFS, achieved))), new_state
 
     def authority(self, surge_m_s: float) -> np.ndarray:
@@ -299,11 +330,12 @@ class ForceAllocator:
         b = np.abs(self._b(surge_m_s))
         return b @ np.minimum(self.hi, -self.lo)
 
-    def _pwm(self, i: int, value: float) -> float:
-        kind = self.kinds[i]
-        if kind == "thruster":
-            return self.curves[i].pwm(value)
-        return PWM_NEUTRAL_US + PWM_HALF_RANGE_US * value / self._hi[i]
+    def _pwm_function(self, i: int):
+        """Actuator i's force (N, rad, N m) -> PWM: a thruster's inverse curve, else linear to its limit."""
+        if self.kinds[i] == "thruster":
+            return self.curves[i].pwm
+        hi = self._hi[i]
+        return lambda value: PWM_NEUTRAL_US + PWM_HALF_RANGE_US * value / hi
 
     def neutral(self) -> tuple[float, ...]:
         return tuple(PWM_NEUTRAL_US for _ in self.kinds)
