@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -67,8 +68,7 @@ def inverse_curve(actuator, voltage_v: float) -> InverseCurve:
                         actuator.max_forward_n, actuator.max_reverse_n)
 
 
-@dataclass(frozen=True)
-class AllocationResult:
+class AllocationResult(NamedTuple):   # one per tick: a named tuple, not a frozen dataclass
     pwm_us: tuple[float, ...]
     limits: dict[str, int]              # per DOF: +1 / -1 when the achieved command fell short
     outputs: tuple[float, ...]          # thrust N / rudder rad / moment N m, as commanded

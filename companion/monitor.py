@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import Enum
+from typing import NamedTuple
 
 from companion.frames import wrap_pi
 from companion.frozen import evolve
@@ -74,8 +75,7 @@ class MonitorState:
     cannot_hold: bool = False          # announced (re-armed once the error is back under threshold)
 
 
-@dataclass(frozen=True)
-class Verdict:
+class Verdict(NamedTuple):   # one per tick: a named tuple, not a frozen dataclass
     faults: tuple[str, ...] = ()
     warning: str | None = None         # announce once, as a STATUSTEXT WARNING
     heading_override_rad: float | None = None   # into_wind: the station-keeping heading to hold

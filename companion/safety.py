@@ -15,6 +15,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from companion.frozen import evolve
 from companion.names import NamedEnum
@@ -110,9 +111,8 @@ class SafetyState:
     latched: bool = False
 
 
-@dataclass(frozen=True)
-class Observed:
-    """What the runtime sees of the autopilot this tick."""
+class Observed(NamedTuple):
+    """What the runtime sees of the autopilot this tick (a named tuple: one per tick)."""
     heartbeat_age_s: float
     attitude_age_s: float
     position_age_s: float
@@ -121,8 +121,7 @@ class Observed:
     gps_fix_ok: bool = True
 
 
-@dataclass(frozen=True)
-class Needs:
+class Needs(NamedTuple):
     """What the running control needs (MANUAL needs neither attitude nor position)."""
     position: bool
     attitude: bool = True
