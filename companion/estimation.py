@@ -80,6 +80,10 @@ class NavEstimate:
     def sway_m_s(self) -> float:
         return ned_to_body(self.x[2], self.x[3], self.heading_rad)[1]
 
+    def body_velocity(self) -> tuple[float, float]:
+        """(``surge_m_s``, ``sway_m_s``) from one rotation."""
+        return ned_to_body(self.x[2], self.x[3], self.heading_rad)
+
     def attitude_age_s(self, now_s: float) -> float:
         return math.inf if self.attitude_stamp_s is None else now_s - self.attitude_stamp_s
 

@@ -41,7 +41,8 @@ class Command:
     gains: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "kind", CommandKind(self.kind))
+        if type(self.kind) is not CommandKind:   # the loops pass the enum itself: nothing to convert
+            object.__setattr__(self, "kind", CommandKind(self.kind))
 
 
 @dataclass(frozen=True)
@@ -140,10 +141,10 @@ def control(profile: str, model, cfg: Controller, nav: NavEstimate, sp: Setpoint
 
 
 def _yaw_rate_setpoint(cfg: Controller, nav: NavEstimate, sp: Setpoint, ints: dict[str, float], dt: float) -> float:
-    from math import radians
     h = cfg.heading
     r_d, ints["heading"] = heading_to_yaw_rate(nav.heading_rad, sp.heading_rad, h.gain_per_s,
-                                               radians(h.max_yaw_rate_deg_s), ints["heading"], h.integral_per_s, dt)
+                                               math.radians(h.max_yaw_rate_deg_s), ints["heading"], h.integral_per_s,
+                                               dt)
     return r_d
 
 
@@ -225,7 +226,7 @@ def _surge_measured(cfg: Controller, nav: NavEstimate) -> float:
 
 
 def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
-    u, v, r = nav.surge_m_s, nav.sway_m_s, nav.yaw_rate_rad_s
+    (u, v), r = nav.body_velocity(), nav.yaw_rate_rad_s
     ints = dict(internal.integrals)
     diag: dict[str, float] = {}
     filt: dict[str, float] = {}
@@ -251,7 +252,8 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         diag["along_d"] = d_x
         g = cfg.station.lateral
         vf = _filtered("lateral", v, g.measurement_filter_s, internal, dt, filt)
-        f_y = m.t2 * m.sway_terms(uf, vf, r) + m.t3 * m.yaw_terms(uf, vf, r)
+        sway, yaw = m.sway_yaw_terms(uf, vf, r)
+        f_y = m.t2 * sway + m.t3 * yaw
         d_y = _disturbance("lateral", g, vf, f_y + m.t2 * a_y + m.t3 * a_n,
                            internal, dt, obs)
         y_cmd, ints["lateral"], d = position_smc(e_y, vf, 0.0 if g.law == DOB else f_y, m.t2, g, ints["lateral"], dt,
@@ -289,14 +291,16 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         g = cfg.yaw_rate
         r = _filtered("yaw_rate", r, g.measurement_filter_s, internal, dt, filt)
         pending, (seen_y, seen_n) = _in_flight("yaw_rate", g, (a_y, a_n), internal, dt, flight)
-        f = m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r)
+        sway, yaw = m.sway_yaw_terms(u, v, r)
+        f = m.t4 * sway + m.t5 * yaw
         d_r = _disturbance("yaw_rate", g, r, f + m.t5 * seen_n + m.t4 * seen_y,
                            internal, dt, obs)
         for y_n, n_n_m in pending:   # Smith predictor: the yaw rate when this command acts
-            r = r + dt * (m.t4 * m.sway_terms(u, v, r) + m.t5 * m.yaw_terms(u, v, r) + m.t5 * n_n_m + m.t4 * y_n
-                          + d_r)
+            sway, yaw = m.sway_yaw_terms(u, v, r)
+            r = r + dt * (m.t4 * sway + m.t5 * yaw + m.t5 * n_n_m + m.t4 * y_n + d_r)
         if g.law == DOB:
-            f = m.t4 * m.sway_terms(u, v, r_d) + m.t5 * m.yaw_terms(u, v, r_d)
+            sway, yaw = m.sway_yaw_terms(u, v, r_d)
+            f = m.t4 * sway + m.t5 * yaw
         n_cmd, ints["yaw_rate"], d = rate_smc(r, r_d, f, m.t5, g, ints["yaw_rate"], dt,
                                               limit=_limit(internal, "N"), disturbance=d_r)
         _diag(diag, "yaw_rate", d, r_d)

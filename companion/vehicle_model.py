@@ -12,7 +12,7 @@ one implementation against the other.  Pure; no I/O.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from companion.config.identified import IdentifiedVehicle
 from companion.config.vehicle import Vehicle
@@ -31,6 +31,24 @@ class PhysicalModel:
     t3: float
     t4: float
     t5: float
+    # each term's coefficients, read out of the vehicle file once (the loops call the terms up to
+    # 20 times a tick with the Smith predictor); the Coriolis and restoring ones with their signs
+    _surge: tuple = field(init=False, repr=False, compare=False)
+    _sway: tuple = field(init=False, repr=False, compare=False)
+    _yaw: tuple = field(init=False, repr=False, compare=False)
+    _roll: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        d, rb, rs = self.vehicle.damping, self.vehicle.rigid_body, self.vehicle.restoring
+        m = rb.mass_kg
+        coefficients = {
+            "_surge": (rs.surge_restoring_n, d.x_u_kg_s, d.x_abs_u_u_kg_m, m + d.x_vr_kg, m * rb.x_g_m + d.x_rr_kg_m),
+            "_sway": (-(m - d.y_ur_kg), d.y_uv_kg_m, d.y_abs_v_v_kg_m, d.y_abs_v_r_kg, d.y_v_kg_s, d.y_r_kg_m_s),
+            "_yaw": (-(m * rb.x_g_m - d.n_ur_kg_m), d.n_uv_kg, d.n_abs_v_v_kg, d.n_abs_v_r_kg_m, d.n_v_kg_m_s,
+                     d.n_r_kg_m2_s, d.n_abs_r_r_kg_m2),
+            "_roll": (-rs.roll_restoring_n_m, d.k_p_kg_m2_s, d.k_abs_p_p_kg_m2)}
+        for name, value in coefficients.items():
+            object.__setattr__(self, name, value)
 
     @classmethod
     def from_vehicle(cls, v: Vehicle) -> "PhysicalModel":
@@ -43,28 +61,36 @@ class PhysicalModel:
                    m33 / det, -m23 / det, -m32 / det, m22 / det)
 
     def surge_terms(self, u: float, v: float, r: float) -> float:
-        """U_surge of seed 001 eq. (10) without wind and waves, plus seed 000's X_res and linear X_u."""
-        d, rb, rs = self.vehicle.damping, self.vehicle.rigid_body, self.vehicle.restoring
-        m = rb.mass_kg
-        return (rs.surge_restoring_n + d.x_u_kg_s * u + d.x_abs_u_u_kg_m * abs(u) * u
-                + (m + d.x_vr_kg) * v * r + (m * rb.x_g_m + d.x_rr_kg_m) * r * r)
+        """U_surge of seed 001 eq. (10) without wind and waves, plus seed 000's X_res and linear X_u:
+        X_res + X_u u + X_|u|u |u| u + (m + X_vr) v r + (m x_g + X_rr) r^2."""
+        x_res, x_u, x_uu, x_vr, x_rr = self._surge
+        return x_res + x_u * u + x_uu * abs(u) * u + x_vr * v * r + x_rr * r * r
+
+    def sway_yaw_terms(self, u: float, v: float, r: float) -> tuple[float, float]:
+        """(V_sway, N_yaw): seed 001 eq. (11),
+            -(m - Y_ur) u r + Y_uv u v + Y_|v|v |v| v + Y_|v|r |v| r + Y_v v + Y_r r,
+        and eq. (12) plus N_r r and N_|r|r |r| r,
+            -(m x_g - N_ur) u r + N_uv u v + N_|v|v |v| v + N_|v|r |v| r + N_v v + N_r r + N_|r|r |r| r.
+        Together: the sway and yaw loops, and the yaw rate's Smith predictor at each tick of its
+        horizon, need both."""
+        y_ur, y_uv, y_vv, y_vr, y_v, y_r = self._sway      # y_ur = -(m - Y_ur)
+        n_ur, n_uv, n_vv, n_vr, n_v, n_r, n_rr = self._yaw   # n_ur = -(m x_g - N_ur)
+        av = abs(v)
+        return (y_ur * u * r + y_uv * u * v + y_vv * av * v + y_vr * av * r + y_v * v + y_r * r,
+                n_ur * u * r + n_uv * u * v + n_vv * av * v + n_vr * av * r + n_v * v + n_r * r + n_rr * abs(r) * r)
 
     def sway_terms(self, u: float, v: float, r: float) -> float:
-        """V_sway, seed 001 eq. (11)."""
-        d, m = self.vehicle.damping, self.vehicle.rigid_body.mass_kg
-        return (-(m - d.y_ur_kg) * u * r + d.y_uv_kg_m * u * v + d.y_abs_v_v_kg_m * abs(v) * v
-                + d.y_abs_v_r_kg * abs(v) * r + d.y_v_kg_s * v + d.y_r_kg_m_s * r)
+        """V_sway, seed 001 eq. (11) (``sway_yaw_terms``)."""
+        return self.sway_yaw_terms(u, v, r)[0]
 
     def yaw_terms(self, u: float, v: float, r: float) -> float:
-        """N_yaw, seed 001 eq. (12), plus N_r r and N_|r|r |r| r."""
-        d, rb = self.vehicle.damping, self.vehicle.rigid_body
-        return (-(rb.mass_kg * rb.x_g_m - d.n_ur_kg_m) * u * r + d.n_uv_kg * u * v + d.n_abs_v_v_kg * abs(v) * v
-                + d.n_abs_v_r_kg_m * abs(v) * r + d.n_v_kg_m_s * v + d.n_r_kg_m2_s * r + d.n_abs_r_r_kg_m2 * abs(r) * r)
+        """N_yaw, seed 001 eq. (12), plus N_r r and N_|r|r |r| r (``sway_yaw_terms``)."""
+        return self.sway_yaw_terms(u, v, r)[1]
 
     def roll_terms(self, roll: float, p: float) -> float:
-        """K_res + K_p p + K_|p|p |p| p, seed 000 eq. (2)."""
-        d, rs = self.vehicle.damping, self.vehicle.restoring
-        return -rs.roll_restoring_n_m * math.sin(roll) + d.k_p_kg_m2_s * p + d.k_abs_p_p_kg_m2 * abs(p) * p
+        """K_res + K_p p + K_|p|p |p| p, seed 000 eq. (2): -W BG sin(roll) + K_p p + K_|p|p |p| p."""
+        k_res, k_p, k_pp = self._roll   # k_res = -(the restoring moment per unit sin(roll))
+        return k_res * math.sin(roll) + k_p * p + k_pp * abs(p) * p
 
 
 @dataclass(frozen=True)
