@@ -67,24 +67,26 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
     if now_s - progress.step_start_s >= step.duration_s:
         nxt = evolve(MissionProgress(), step_index=progress.step_index + 1)
         return mission_setpoint(mission, nxt, nav, now_s, lookahead_m, acceptance_radius_m)
-    sp = Setpoint(step_index=progress.step_index, step_name=step.name or f"step {progress.step_index + 1}",
-                  neutral=step.neutral == "yes")
-    if sp.neutral:
-        return sp, progress
+    # one Setpoint per tick, built with all it holds
+    index, name = progress.step_index, step.name or f"step {progress.step_index + 1}"
+    if step.neutral == "yes":
+        return Setpoint(index, name, neutral=True), progress
     if step.waypoints and nav.origin is not None:
         i = progress.waypoint_index
         if i >= len(step.waypoints):
-            return evolve(sp, neutral=True), progress
+            return Setpoint(index, name, neutral=True), progress
         wp = step.waypoints[i]
         target = lat_lon_to_ned(wp.lat_deg, wp.lon_deg, nav.origin)
         if math.hypot(target[0] - nav.north_m, target[1] - nav.east_m) < acceptance_radius_m:
             progress = evolve(progress, waypoint_index=i + 1, leg_start_ned=target)
             return mission_setpoint(mission, progress, nav, now_s, lookahead_m, acceptance_radius_m)
         heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target, lookahead_m)
-        return evolve(sp, surge_m_s=step.speed_m_s or 1.0, heading_rad=heading, cross_track_m=cross), progress
+        return Setpoint(index, name, neutral=False, surge_m_s=step.speed_m_s or 1.0, heading_rad=heading,
+                        cross_track_m=cross), progress
     heading = _step_heading(step, progress, nav)
-    roll_rate = math.radians(step.roll_rate_deg_s) if step.roll_rate_deg_s is not None else None
     if progress.hold_ned is not None:
-        return evolve(sp, hold_north_m=progress.hold_ned[0], hold_east_m=progress.hold_ned[1],
-                       heading_rad=heading if heading is not None else progress.heading_rad), progress
-    return evolve(sp, surge_m_s=step.surge_m_s, heading_rad=heading, roll_rate_rad_s=roll_rate), progress
+        return Setpoint(index, name, neutral=False, hold_north_m=progress.hold_ned[0], hold_east_m=progress.hold_ned[1],
+                        heading_rad=heading if heading is not None else progress.heading_rad), progress
+    roll_rate = math.radians(step.roll_rate_deg_s) if step.roll_rate_deg_s is not None else None
+    return Setpoint(index, name, neutral=False, surge_m_s=step.surge_m_s, heading_rad=heading,
+                    roll_rate_rad_s=roll_rate), progress
