@@ -181,6 +181,42 @@ def decode(mav, frame: RawFrame):
     return m
 
 
+WIRE_V2 = float(mavlink2.WIRE_PROTOCOL_VERSION) == 2.0   # the dialect's, fixed at import
+_HEADER_V2 = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+
+
+class FastPack:
+    """``pack`` for a pymavlink message class sent many times a second (the RC override on every
+    tick, the companion's heartbeat): a plain MAVLink 2 frame from a prebuilt struct and the C
+    checksum, where pymavlink's ``_pack`` builds a header object, byte arrays and a CRC object
+    for every frame.  The bytes are pymavlink's (tested); a signed link (or MAVLink 1) goes
+    through pymavlink's own pack, which signs.  ``MAVLink.send`` still numbers and counts the
+    frame, and the link's .tlog copy reads ``get_msgbuf()`` as for any message.  A mixin ahead of
+    the pymavlink class, for messages without arrays (their fields go on the wire in
+    ``ordered_fieldnames`` order); each class gets its own ``pack`` with its constants bound."""
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if not all(n == 1 for n in cls.lengths) or len(cls.ordered_fieldnames) < 2:
+            raise TypeError(f"{cls.__name__}: FastPack packs messages of two or more plain fields")
+        pymavlink_pack, fields, pack_payload = cls.pack, operator.attrgetter(*cls.ordered_fieldnames), cls.unpacker.pack
+        id_low, id_high, crc_extra = cls.id & 0xFFFF, cls.id >> 16, bytes((cls.crc_extra,))
+
+        def pack(self, mav, force_mavlink1: bool = False) -> bytes:
+            if force_mavlink1 or mav.signing.sign_outgoing or not WIRE_V2:
+                return pymavlink_pack(self, mav, force_mavlink1)
+            payload = pack_payload(*fields(self))
+            payload = payload.rstrip(b"\0") or payload[:1]   # MAVLink 2 drops trailing zeros (at least 1 byte stays)
+            frame = _HEADER_V2.pack(MAGIC_V2, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                                    id_low, id_high) + payload
+            crc = crc_mcrf4xx(frame[1:] + crc_extra)   # header and payload, then CRC_EXTRA
+            frame += _CRC.pack(crc)
+            self._payload, self._crc, self._msgbuf = payload, crc, bytearray(frame)
+            return frame
+        cls.pack = pack
+
+
 class FrameSplitter:
     """Bytes in, whole CRC-checked frames out: ``split(data)`` returns the frames completed by
     ``data`` as ``RawFrame`` (in order) and keeps an incomplete tail for the next call."""

@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from companion import statustext
 from companion.runtime.clock import wall_clock
-from companion.runtime.framing import FrameSplitter, RawFrame, decode
+from companion.runtime.framing import FastPack, FrameSplitter, RawFrame, decode
 
 log = logging.getLogger("companion")
 
@@ -120,6 +120,14 @@ def signature_accepted(mav, frame: RawFrame) -> bool:
     return accepted
 
 
+class HeartbeatMessage(FastPack, mavlink2.MAVLink_heartbeat_message):
+    """The companion's HEARTBEAT, one a second: the same message each time (one per link),
+    packed by ``framing.FastPack``."""
+
+    def __init__(self):
+        super().__init__(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                         mavutil.mavlink.MAV_STATE_ACTIVE, 3)
+
 FLUSH_GRACE_S = 0.15  # after the peer's TCP acknowledged our bytes: time for its loop to read them
 
 
@@ -182,6 +190,7 @@ class AutopilotLink:
         self.last_heartbeat_s: float | None = None   # its last HEARTBEAT (mode, armed)
         self.last_heartbeat = None
         self._next_own_heartbeat = 0.0
+        self._heartbeat = HeartbeatMessage()
         self._reopen_at = 0.0
         self.open_error = ""          # why the last open failed (for the refusal's one line)
         self._opened_once = False
@@ -341,9 +350,7 @@ class AutopilotLink:
         now = self.clock.now()  # 1 Hz of the loop's clock: vehicle seconds against a sped-up SITL
         if self.conn is not None and (now >= self._next_own_heartbeat or now < self._next_own_heartbeat - 2.0):
             self._next_own_heartbeat = now + 1.0
-            self.send(self.mav.heartbeat_encode(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
-                                                mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
-                                                mavutil.mavlink.MAV_STATE_ACTIVE))
+            self.send(self._heartbeat)
 
     def statustext(self, text: str, severity: int = mavutil.mavlink.MAV_SEVERITY_WARNING) -> None:
         """Whole: a text over 50 characters goes as MAVLink 2 chunks (``companion.statustext``)."""

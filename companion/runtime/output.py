@@ -14,13 +14,12 @@ Release: channels 1-8 with 0, 9-18 with 65534; servos back to trim.
 """
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from companion.runtime.framing import crc_mcrf4xx
+from companion.runtime.framing import FastPack
 
 GROUND_STEERING, THROTTLE, THROTTLE_LEFT, THROTTLE_RIGHT = 26, 70, 73, 74
 RCIN1, RCIN16 = 51, 66
@@ -73,38 +72,12 @@ def servo_normalised(pwm: float, n: int, p: AutopilotParams, servo: tuple | None
     return -x if reversed_ else x
 
 
-_RC_OVERRIDE = mavlink2.MAVLink_rc_channels_override_message
-_RC_OVERRIDE_HEADER = struct.Struct("<BBBBBBBHB")
-_RC_OVERRIDE_ID = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE
-_RC_OVERRIDE_CRC_EXTRA = bytes((_RC_OVERRIDE.crc_extra,))
-_CRC = struct.Struct("<H")
-_WIRE_V2 = float(mavlink2.WIRE_PROTOCOL_VERSION) == 2.0   # the dialect's, fixed at import
 CHANNEL_FIELDS = {ch: f"chan{ch}_raw" for ch in range(1, 19)}
 
 
-class RcOverrideMessage(_RC_OVERRIDE):
-    """RC_CHANNELS_OVERRIDE, packed by a prebuilt struct and the C checksum (``framing``) when
-    the frame is plain MAVLink 2: pymavlink's ``_pack`` builds a header object, byte arrays and
-    (without fastcrc) a pure-Python CRC for each of the 50-100 a second.  The bytes are
-    pymavlink's (tested); a signed link (or MAVLink 1) goes through pymavlink's own pack, which
-    signs.  ``MAVLink.send`` still numbers it and counts it, and the link's .tlog copy reads
-    ``get_msgbuf()`` as for any message."""
-
-    def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        if force_mavlink1 or mav.signing.sign_outgoing or not _WIRE_V2:
-            return super().pack(mav, force_mavlink1)
-        payload = self.unpacker.pack(self.chan1_raw, self.chan2_raw, self.chan3_raw, self.chan4_raw, self.chan5_raw,
-                                     self.chan6_raw, self.chan7_raw, self.chan8_raw, self.target_system,
-                                     self.target_component, self.chan9_raw, self.chan10_raw, self.chan11_raw,
-                                     self.chan12_raw, self.chan13_raw, self.chan14_raw, self.chan15_raw,
-                                     self.chan16_raw, self.chan17_raw, self.chan18_raw)
-        payload = payload.rstrip(b"\0") or payload[:1]   # MAVLink 2 drops trailing zeros (at least 1 byte stays)
-        frame = _RC_OVERRIDE_HEADER.pack(0xFD, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                                         _RC_OVERRIDE_ID & 0xFFFF, _RC_OVERRIDE_ID >> 16) + payload
-        crc = crc_mcrf4xx(frame[1:] + _RC_OVERRIDE_CRC_EXTRA)   # header and payload, then CRC_EXTRA
-        frame += _CRC.pack(crc)
-        self._payload, self._crc, self._msgbuf = payload, crc, bytearray(frame)
-        return frame
+class RcOverrideMessage(FastPack, mavlink2.MAVLink_rc_channels_override_message):
+    """RC_CHANNELS_OVERRIDE, 50-100 a second: packed by ``framing.FastPack`` (pymavlink's bytes
+    from a prebuilt struct and the C checksum; signed links through pymavlink)."""
 
 
 class Backend:
@@ -188,11 +161,13 @@ class RcOverrideBackend(RcChannelsBackend):
                                     f"{[self.functions[self.channels.index(b)] for b in bad]}); "
                                     "use rc-passthrough or servo")
         self.steer_ch, self.thr_ch = int(params.get("RCMAP_ROLL", 1)), int(params.get("RCMAP_THROTTLE", 3))
+        # (actuator, RC channel) of the RCIN passthrough outputs
+        self._rcin = tuple((i, f - RCIN1 + 1) for i, f in enumerate(self.functions) if RCIN1 <= f <= RCIN16)
 
     def _channels(self, pwm):
         out: dict[int, int] = {}
-        norm = {f: servo_normalised(pwm[i], n, self.p, sv)
-                for i, (n, f, sv) in enumerate(zip(self.channels, self.functions, self._servo))}
+        norm = {f: servo_normalised(p, n, self.p, sv) for p, n, f, sv in zip(pwm, self.channels, self.functions,
+                                                                             self._servo)}
         if self.frame == "sub":
             for f, ch in SUB_MOTOR_CHANNEL.items():
                 if f in norm:
@@ -206,9 +181,8 @@ class RcOverrideBackend(RcChannelsBackend):
             out[self.thr_ch] = self._stick(norm[THROTTLE], self.thr_ch)
         if GROUND_STEERING in norm:
             out[self.steer_ch] = self._stick(norm[GROUND_STEERING], self.steer_ch)
-        for i, f in enumerate(self.functions):
-            if RCIN1 <= f <= RCIN16:
-                out[f - RCIN1 + 1] = int(round(pwm[i]))
+        for i, ch in self._rcin:
+            out[ch] = int(round(pwm[i]))
         return out
 
 

@@ -1,5 +1,6 @@
-"""The RC override's fast pack gives pymavlink's bytes: sequence numbers, MAVLink 2's trailing-zero
-cut, and a signed link signed by pymavlink; ``MAVLink.send`` numbers it and the .tlog copy is right."""
+"""The RC override's and the heartbeat's fast pack (``framing.FastPack``) gives pymavlink's bytes:
+sequence numbers, MAVLink 2's trailing-zero cut, and a signed link signed by pymavlink;
+``MAVLink.send`` numbers it and the .tlog copy is right."""
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -72,3 +73,26 @@ def test_the_backends_refilled_message_is_the_frame_a_new_one_would_be():
         b.send(RcOverrideMessage(7, 1, *values))
     assert ours.sent == ref.sent
     assert {i for i, v in enumerate(values, 1) if v != (65535 if i <= 8 else 0)} == {1, 3, 4}
+
+
+def test_the_links_heartbeat_is_pymavlinks_frame_and_sequence():
+    from companion.runtime.link import HeartbeatMessage
+
+    ours, ref = _Wire(), _Wire()
+    a = mavlink2.MAVLink(ours, srcSystem=255, srcComponent=191)
+    b = mavlink2.MAVLink(ref, srcSystem=255, srcComponent=191)
+    beat = HeartbeatMessage()   # one message, sent again every second
+    for _ in range(258):
+        a.send(beat)
+        b.send(b.heartbeat_encode(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                                  mavlink2.MAV_STATE_ACTIVE))
+        assert bytes(beat.get_msgbuf()) == ours.sent[-1]
+    assert ours.sent == ref.sent
+
+
+def test_fast_pack_refuses_a_message_with_arrays():
+    from companion.runtime.framing import FastPack
+
+    with pytest.raises(TypeError, match="plain fields"):
+        class Battery(FastPack, mavlink2.MAVLink_battery_status_message):
+            pass
