@@ -27,7 +27,6 @@ from enum import Enum
 from typing import NamedTuple
 
 from companion.frames import wrap_pi
-from companion.frozen import evolve
 
 YAW_FILTER_S, SURGE_FILTER_S = 1.0, 2.0
 SLOWING_M_S = 0.05   # an overspeed whose low-passed speed has fallen this much starts its time again
@@ -61,8 +60,7 @@ class MonitorParams:
                    math.radians(s.cannot_hold_heading_deg), s.cannot_hold_s, OnCannotHold(s.on_cannot_hold))
 
 
-@dataclass(frozen=True)
-class MonitorState:
+class MonitorState(NamedTuple):   # one per tick: a named tuple, built whole by ``watch``
     last_s: float | None = None
     yaw_rate_lp: float = 0.0
     surge_lp: float | None = None
@@ -79,6 +77,9 @@ class Verdict(NamedTuple):   # one per tick: a named tuple, not a frozen datacla
     faults: tuple[str, ...] = ()
     warning: str | None = None         # announce once, as a STATUSTEXT WARNING
     heading_override_rad: float | None = None   # into_wind: the station-keeping heading to hold
+
+
+CALM = Verdict()   # nothing to report: most ticks' verdict
 
 
 def _lp(prev: float, x: float, dt: float, tc: float) -> float:
@@ -135,10 +136,11 @@ def watch(s: MonitorState, p: MonitorParams, now_s: float, yaw_rate_rad_s: float
         if announced and p.on_cannot_hold is OnCannotHold.INTO_WIND and kind == "position" \
                 and bearing_to_hold_rad is not None:
             override = wrap_pi(bearing_to_hold_rad)
-    new = evolve(s, last_s=now_s, yaw_rate_lp=r_lp, surge_lp=u_lp, spin_since_s=spin_since,
-                  overspeed_since_s=over_since, overspeed_from=over_from, surge_reference=ref, grow_since_s=grow_since,
-                  grow_from=grow_from, cannot_hold=announced)
-    return new, Verdict(tuple(faults), warning, override)
+    new = MonitorState(last_s=now_s, yaw_rate_lp=r_lp, surge_lp=u_lp, spin_since_s=spin_since,
+                       overspeed_since_s=over_since, overspeed_from=over_from, surge_reference=ref,
+                       grow_since_s=grow_since, grow_from=grow_from, cannot_hold=announced)
+    return new, (Verdict(tuple(faults), warning, override) if faults or warning is not None or override is not None
+                 else CALM)
 
 
 def errors(nav, sp) -> tuple[tuple[str, float] | None, float | None]:

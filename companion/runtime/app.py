@@ -365,7 +365,7 @@ class Companion:
         if not self.pipeline.monitored:
             return
         error, bearing = monitor.errors(self.nav, sp)
-        limited = any(v != 0 for v in self.pipeline.internal.limits.values())
+        limited = any(self.pipeline.internal.limits.values())   # +1 / -1 where a DOF was limited, else 0
         self.monitor_state, verdict = monitor.watch(
             self.monitor_state, self.monitor_params, now, self.nav.yaw_rate_rad_s, self.nav.surge_m_s,
             sp.surge_m_s if sp is not None else None, error, limited, bearing)
@@ -373,7 +373,7 @@ class Companion:
             self._announce(verdict.warning)
         if verdict.heading_override_rad is not None and sp is not None:
             self.pipeline.turn_into_weather(sp.step_index, verdict.heading_override_rad)
-        self._monitor_faults = tuple(Fault(FaultCode.RUNAWAY, f) for f in verdict.faults)
+        self._monitor_faults = tuple(Fault(FaultCode.RUNAWAY, f) for f in verdict.faults) if verdict.faults else ()
         if verdict.faults and self.runaway is None:
             self.runaway = "; ".join(verdict.faults)
 
