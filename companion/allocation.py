@@ -94,13 +94,6 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return min(max(x, lo), hi)
 
 
-def _dot(row, values) -> float:
-    """sum(a * x for a, x in zip(row, values)): the same sum in the same order (from 0.0, as
-    ``sum`` starts), without a generator per call."""
-    acc = 0.0
-    for a, x in zip(row, values):
-        acc += a * x
-    return acc
 
 
 class ForceAllocator:
@@ -306,8 +299,8 @@ class ForceAllocator:
                 # what the fast ones would give once the slow ones have arrived
                 for i, x in zip(fast, self._solve(fast, b, b_rows, w, rest, key)):
                     u_all[i] = x
-        lead, dead_zone = self._lead, self._dead_zone
-        new_state = []
+        lead, dead_zone, to_pwm = self._lead, self._dead_zone, self._to_pwm
+        new_state, pwm = [], []
         for i, s in enumerate(ts):
             u = u_cmd[i]
             if self._has_lead:
@@ -316,14 +309,19 @@ class ForceAllocator:
                 u = 0.0
             u_cmd[i] = u
             new_state.append(s + (u - s) * decay[i])
+            pwm.append(to_pwm[i](u))
         new_state = tuple(new_state)
-        achieved = tuple(_dot(row, new_state) for row in b_rows)
-        limits = {}
+        achieved, limits = [], {}
         for d, t, row in zip(DOFS, tau, b_rows):
-            sh = t - _dot(row, u_all)   # the shortfall once the actuators arrive
+            now_n = arrived = 0.0   # per DOF: what the modelled actuators give now, and once they arrive
+            for bi, x, x_all in zip(row, new_state, u_all):
+                now_n += bi * x
+                arrived += bi * x_all
+            achieved.append(now_n)
+            sh = t - arrived   # the shortfall once the actuators arrive
             limits[d] = 0 if abs(sh) <= 0.02 * abs(t) + 1e-6 else (1 if sh > 0 else -1)
-        pwm = tuple(to_pwm(u) for to_pwm, u in zip(self._to_pwm, u_cmd))
-        return AllocationResult(pwm, limits, tuple(u_cmd), achieved, dict(zip(DOFS, achieved))), new_state
+        achieved = tuple(achieved)
+        return AllocationResult(tuple(pwm), limits, tuple(u_cmd), achieved, dict(zip(DOFS, achieved))), new_state
 
     def authority(self, surge_m_s: float) -> np.ndarray:
         """Per DOF, the generalised force the actuators can give either way: full stick = this."""
