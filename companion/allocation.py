@@ -345,6 +345,7 @@ class PatternAllocator:
     def __init__(self, vehicle: IdentifiedVehicle):
         self.vehicle = vehicle
         self.names = [a.name for a in vehicle.actuators]
+        self._weights: dict[str, tuple[float, ...]] = {}
 
     def weights(self, axis_name: str) -> list[float]:
         """PWM offset per unit input gain on each actuator, in units of 400 us."""
@@ -355,10 +356,23 @@ class PatternAllocator:
 
     def allocate(self, gains: dict[str, float]) -> AllocationResult:
         limits = {axis: 0 if -1.0 <= g <= 1.0 else (1 if g > 1 else -1) for axis, g in gains.items()}
-        offsets = tuple(float(o) for o in self.offsets_us(gains))
+        offsets = self._offsets(gains)
         pwm = tuple(max(PWM_MIN_US, min(PWM_MAX_US, PWM_NEUTRAL_US + o)) for o in offsets)
         applied = {axis: max(-1.0, min(1.0, g)) for axis, g in gains.items()}
         return AllocationResult(pwm, limits, offsets, (0.0, 0.0, 0.0, 0.0), applied)
+
+    def _offsets(self, gains: dict[str, float]) -> tuple[float, ...]:
+        """``offsets_us`` for one set of float gains, in floats: the same products and sums in the
+        same order (numpy's cost per call on 2-6 actuators was most of the tick's allocation)."""
+        out = [0.0] * len(self.names)
+        for axis_name, g in gains.items():
+            g = -1.0 if g < -1.0 else 1.0 if g > 1.0 else g   # np.clip's (a NaN passes through)
+            w = self._weights.get(axis_name)
+            if w is None:
+                w = self._weights[axis_name] = tuple(self.weights(axis_name))
+            for j, w_j in enumerate(w):
+                out[j] = out[j] + PWM_HALF_RANGE_US * (g * w_j)
+        return tuple(out)
 
     def offsets_us(self, gains: dict) -> np.ndarray:
         """PWM offsets (..., n_actuators) for gains that are floats or arrays of candidates."""

@@ -95,3 +95,21 @@ def test_the_auv_fins_lag_is_modelled_and_led_apart_from_the_propeller():
     assert led.outputs == (pytest.approx(10.0), pytest.approx(5 * 0.5))   # lag / response = 5 on the fins only
     assert led.applied["K"] == pytest.approx(0.5 * 5 * (1 - math.exp(-0.2)), rel=1e-6)   # 0.45 N m
     assert led.applied["X"] == pytest.approx(plain.applied["X"])
+
+
+def test_pattern_allocators_float_offsets_are_its_array_offsets_bit_for_bit():
+    """The per-tick float path (``_offsets``) against ``offsets_us`` (numpy, for candidate arrays)."""
+    import random
+
+    import numpy as np
+
+    v = load_vehicle_any("mu_asv_identified")
+    alloc = PatternAllocator(v)
+    rng = random.Random(4)
+    for _ in range(2000):
+        gains = {axis: rng.uniform(-1.6, 1.6) for axis in ("surge", "yaw") if rng.random() < 0.9}
+        if rng.random() < 0.05:
+            gains[next(iter(gains), "surge")] = rng.choice([-0.0, 0.0, 1.0, -1.0, float("nan")])
+        ours = np.array(alloc._offsets(gains))
+        ref = np.array([float(o) for o in alloc.offsets_us(gains)])
+        assert np.array_equal(ours, ref, equal_nan=True) and np.array_equal(np.signbit(ours), np.signbit(ref))
