@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from companion.frames import ned_to_body
 from companion.frozen import evolve
@@ -18,8 +19,9 @@ from companion.frozen import evolve
 EARTH_RADIUS_M = 6378137.0
 
 
-@dataclass(frozen=True)
-class GpsObservation:
+# the observations are named tuples: one is built for every message that brings one (50-60 a
+# second), and a named tuple is built in a fifth of a frozen dataclass's time
+class GpsObservation(NamedTuple):
     stamp_s: float
     lat_deg: float
     lon_deg: float
@@ -29,8 +31,7 @@ class GpsObservation:
     eph_m: float
 
 
-@dataclass(frozen=True)
-class AttitudeObservation:
+class AttitudeObservation(NamedTuple):
     stamp_s: float
     roll_rad: float
     heading_rad: float
@@ -78,6 +79,10 @@ class NavEstimate:
     @property
     def sway_m_s(self) -> float:
         return ned_to_body(self.x[2], self.x[3], self.heading_rad)[1]
+
+    def body_velocity(self) -> tuple[float, float]:
+        """(``surge_m_s``, ``sway_m_s``) from one rotation."""
+        return ned_to_body(self.x[2], self.x[3], self.heading_rad)
 
     def attitude_age_s(self, now_s: float) -> float:
         return math.inf if self.attitude_stamp_s is None else now_s - self.attitude_stamp_s

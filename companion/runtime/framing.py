@@ -6,8 +6,9 @@ to the ground station and the .tlog, as they came.  pymavlink's parser decodes e
 into a message object, which is most of a tick's link cost.  ``FrameSplitter`` instead cuts
 the bytes into frames by their headers, checks each frame's CRC (CRC-16/MCRF4XX over the
 header and payload plus the message's CRC_EXTRA, in C through ``binascii``), and hands back
-the raw bytes with the message id; the link decodes only the ids it wants with pymavlink's
-decoder and keeps the others as ``RawFrame``, which the router and the .tlog use unchanged.
+the raw bytes with the message id; the link decodes only the ids it wants (``decode``:
+pymavlink's message objects, built without re-checking what the splitter checked) and keeps
+the others as ``RawFrame``, which the router and the .tlog use unchanged.
 
 Framing (mavlink.io, "Packet Serialization"): MAVLink 1: 0xFE, len, seq, sysid, compid,
 msgid (1 byte), payload, CRC (2); MAVLink 2: 0xFD, len, incompat_flags, compat_flags, seq,
@@ -25,6 +26,7 @@ no CRC_EXTRA to check against: it is passed on whole, as pymavlink passes its
 from __future__ import annotations
 
 import binascii
+import operator
 import re
 import struct
 
@@ -111,6 +113,110 @@ class RawFrame:
         return f"RawFrame({self.get_type()} from {self.src_system}/{self.src_component}, {len(self.buf)} bytes)"
 
 
+class _Layout:
+    """How one message's payload becomes its constructor's arguments, worked out once from
+    pymavlink's class (what ``MAVLink.decode`` works out on every call): the wire-order fields
+    put back in declaration order (``orders``) and the char arrays (``Ns`` tokens) to cut at
+    their first NUL."""
+
+    __slots__ = ("cls", "unpack_from", "size", "reorder", "strings")
+
+    def __init__(self, cls):
+        self.cls, self.unpack_from, self.size = cls, cls.unpacker.unpack_from, cls.unpacker.size
+        tokens = re.findall(r"\d*[a-zA-Z?]", cls.unpacker.format.lstrip("<>=!@"))
+        orders = list(cls.orders)
+        getter = operator.itemgetter(*orders)
+        self.reorder = getter if len(orders) > 1 else (lambda t, g=getter: (g(t),))
+        self.strings = tuple(i for i, k in enumerate(orders) if tokens[k].endswith("s"))
+
+
+def _layout(cls) -> _Layout | None:
+    """None for a message with numeric arrays (pymavlink groups their elements into lists:
+    those few go through its own decoder)."""
+    return _Layout(cls) if all(n == 1 for n in cls.lengths) else None
+
+
+_LAYOUTS = {i: _layout(c) for i, c in mavlink2.mavlink_map.items()}
+_HEADER = mavlink2.MAVLink_header
+
+
+def decode(mav, frame: RawFrame):
+    """``mav.decode(bytearray(frame.buf))`` for a frame the splitter has cut and CRC-checked, on
+    a link without a signing key: the same message object (its fields, ``_header``, ``_msgbuf``,
+    ``_payload``, ``_crc``, and the signing counter pymavlink keeps), without pymavlink's generic
+    walk that checks the length and the CRC again, slices the buffer four times and reorders the
+    fields in a Python loop (most of a tick's decoding cost).  A link with a key, an unknown id
+    and a message with arrays go through ``mav.decode`` itself."""
+    layout = _LAYOUTS.get(frame.msgid)
+    if layout is None or mav.signing.secret_key is not None:
+        return mav.decode(bytearray(frame.buf))
+    buf, hlen, plen = frame.buf, frame.header_len, frame.payload_len
+    signed = hlen == HEADER_V2 and buf[2] & IFLAG_SIGNED
+    if signed:
+        mav.signing.sig_count += 1
+    # MAVLink 2 cuts the payload's trailing zeros (and a sender with an older dialect sends fewer
+    # extension fields, a newer one more): padded with zeros, read to the length this dialect knows
+    payload = buf[hlen:hlen + plen]
+    if plen < layout.size:
+        payload += bytes(layout.size - plen)
+    fields = layout.reorder(layout.unpack_from(payload))
+    if layout.strings:
+        fields = list(fields)
+        for i in layout.strings:
+            fields[i] = fields[i].rstrip(b"\x00")
+    try:
+        m = layout.cls(*fields)
+    except Exception as exc:
+        raise mavlink2.MAVError(f"Unable to instantiate MAVLink message of type {layout.cls} : {exc}") from exc
+    msgbuf = bytearray(buf)
+    tail = CRC_LEN + (SIGNATURE_LEN if signed else 0)
+    m._signed = False
+    m._msgbuf = msgbuf
+    m._payload = msgbuf[6:-tail]   # sic: pymavlink's offset, for MAVLink 1 and 2 alike
+    m._crc = buf[hlen + plen] | (buf[hlen + plen + 1] << 8)
+    if hlen == HEADER_V2:
+        m._header = _HEADER(frame.msgid, buf[2], buf[3], plen, frame.seq, frame.src_system, frame.src_component)
+    else:
+        m._header = _HEADER(frame.msgid, 0, 0, plen, frame.seq, frame.src_system, frame.src_component)
+    return m
+
+
+WIRE_V2 = float(mavlink2.WIRE_PROTOCOL_VERSION) == 2.0   # the dialect's, fixed at import
+_HEADER_V2 = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+
+
+class FastPack:
+    """``pack`` for a pymavlink message class sent many times a second (the RC override on every
+    tick, the companion's heartbeat): a plain MAVLink 2 frame from a prebuilt struct and the C
+    checksum, where pymavlink's ``_pack`` builds a header object, byte arrays and a CRC object
+    for every frame.  The bytes are pymavlink's (tested); a signed link (or MAVLink 1) goes
+    through pymavlink's own pack, which signs.  ``MAVLink.send`` still numbers and counts the
+    frame, and the link's .tlog copy reads ``get_msgbuf()`` as for any message.  A mixin ahead of
+    the pymavlink class, for messages without arrays (their fields go on the wire in
+    ``ordered_fieldnames`` order); each class gets its own ``pack`` with its constants bound."""
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if not all(n == 1 for n in cls.lengths) or len(cls.ordered_fieldnames) < 2:
+            raise TypeError(f"{cls.__name__}: FastPack packs messages of two or more plain fields")
+        pymavlink_pack, fields, pack_payload = cls.pack, operator.attrgetter(*cls.ordered_fieldnames), cls.unpacker.pack
+        id_low, id_high, crc_extra = cls.id & 0xFFFF, cls.id >> 16, bytes((cls.crc_extra,))
+
+        def pack(self, mav, force_mavlink1: bool = False) -> bytes:
+            if force_mavlink1 or mav.signing.sign_outgoing or not WIRE_V2:
+                return pymavlink_pack(self, mav, force_mavlink1)
+            payload = pack_payload(*fields(self))
+            payload = payload.rstrip(b"\0") or payload[:1]   # MAVLink 2 drops trailing zeros (at least 1 byte stays)
+            frame = _HEADER_V2.pack(MAGIC_V2, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                                    id_low, id_high) + payload
+            crc = crc_mcrf4xx(frame[1:] + crc_extra)   # header and payload, then CRC_EXTRA
+            frame += _CRC.pack(crc)
+            self._payload, self._crc, self._msgbuf = payload, crc, bytearray(frame)
+            return frame
+        cls.pack = pack
+
+
 class FrameSplitter:
     """Bytes in, whole CRC-checked frames out: ``split(data)`` returns the frames completed by
     ``data`` as ``RawFrame`` (in order) and keeps an incomplete tail for the next call."""
@@ -159,7 +265,7 @@ class FrameSplitter:
             known = _MESSAGES.get(msgid)
             if known is not None:
                 end = i + hlen + plen
-                crc = crc_mcrf4xx(known[1], crc_mcrf4xx(buf[i + 1:end]))
+                crc = crc_mcrf4xx(buf[i + 1:end] + known[1])   # header and payload, then CRC_EXTRA
                 if crc != buf[end] | (buf[end + 1] << 8):
                     self.bad_crc += 1
                     i += 1            # resynchronise just after this false or damaged start

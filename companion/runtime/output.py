@@ -14,13 +14,12 @@ Release: channels 1-8 with 0, 9-18 with 65534; servos back to trim.
 """
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from companion.runtime.framing import crc_mcrf4xx
+from companion.runtime.framing import FastPack
 
 GROUND_STEERING, THROTTLE, THROTTLE_LEFT, THROTTLE_RIGHT = 26, 70, 73, 74
 RCIN1, RCIN16 = 51, 66
@@ -73,35 +72,12 @@ def servo_normalised(pwm: float, n: int, p: AutopilotParams, servo: tuple | None
     return -x if reversed_ else x
 
 
-_RC_OVERRIDE = mavlink2.MAVLink_rc_channels_override_message
-_RC_OVERRIDE_HEADER = struct.Struct("<BBBBBBBHB")
-_RC_OVERRIDE_ID = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE
-_RC_OVERRIDE_CRC_EXTRA = bytes((_RC_OVERRIDE.crc_extra,))
+CHANNEL_FIELDS = {ch: f"chan{ch}_raw" for ch in range(1, 19)}
 
 
-class RcOverrideMessage(_RC_OVERRIDE):
-    """RC_CHANNELS_OVERRIDE, packed by a prebuilt struct and the C checksum (``framing``) when
-    the frame is plain MAVLink 2: pymavlink's ``_pack`` builds a header object, byte arrays and
-    (without fastcrc) a pure-Python CRC for each of the 50-100 a second.  The bytes are
-    pymavlink's (tested); a signed link (or MAVLink 1) goes through pymavlink's own pack, which
-    signs.  ``MAVLink.send`` still numbers it and counts it, and the link's .tlog copy reads
-    ``get_msgbuf()`` as for any message."""
-
-    def pack(self, mav, force_mavlink1: bool = False) -> bytes:
-        if force_mavlink1 or mav.signing.sign_outgoing or float(mavlink2.WIRE_PROTOCOL_VERSION) != 2.0:
-            return super().pack(mav, force_mavlink1)
-        payload = self.unpacker.pack(self.chan1_raw, self.chan2_raw, self.chan3_raw, self.chan4_raw, self.chan5_raw,
-                                     self.chan6_raw, self.chan7_raw, self.chan8_raw, self.target_system,
-                                     self.target_component, self.chan9_raw, self.chan10_raw, self.chan11_raw,
-                                     self.chan12_raw, self.chan13_raw, self.chan14_raw, self.chan15_raw,
-                                     self.chan16_raw, self.chan17_raw, self.chan18_raw)
-        payload = payload.rstrip(b"\0") or payload[:1]   # MAVLink 2 drops trailing zeros (at least 1 byte stays)
-        frame = _RC_OVERRIDE_HEADER.pack(0xFD, len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                                         _RC_OVERRIDE_ID & 0xFFFF, _RC_OVERRIDE_ID >> 16) + payload
-        crc = crc_mcrf4xx(_RC_OVERRIDE_CRC_EXTRA, crc_mcrf4xx(frame[1:]))
-        frame += struct.pack("<H", crc)
-        self._payload, self._crc, self._msgbuf = payload, crc, bytearray(frame)
-        return frame
+class RcOverrideMessage(FastPack, mavlink2.MAVLink_rc_channels_override_message):
+    """RC_CHANNELS_OVERRIDE, 50-100 a second: packed by ``framing.FastPack`` (pymavlink's bytes
+    from a prebuilt struct and the C checksum; signed links through pymavlink)."""
 
 
 class Backend:
@@ -130,17 +106,32 @@ class Backend:
 
 
 class RcChannelsBackend(Backend):
-    """Shared by rc-override and rc-passthrough: build the 18 channel values, then release them."""
+    """Shared by rc-override and rc-passthrough: build the 18 channel values, then release them.
+
+    The command is one RC_CHANNELS_OVERRIDE per backend, refilled on every tick: the channels
+    a backend drives follow from the servo functions alone, so each tick writes the same two to
+    six fields and the others stay as built (1-8 "no change", 9-18 0: ignored), instead of a new
+    pymavlink message of 20 fields 50-100 times a second."""
+
+    def __init__(self, channels, params, frame):
+        super().__init__(channels, params, frame)
+        self._command = _override(1, [NO_CHANGE] * 8 + [0] * 10)
+        self._driven: frozenset[int] = frozenset()
 
     def _channels(self, pwm) -> dict[int, int]:
         raise NotImplementedError
 
     def messages(self, mav, target, pwm):
-        values = [NO_CHANGE] * 8 + [0] * 10
-        for ch, v in self._channels(pwm).items():
-            values[ch - 1] = int(v)
-            self.touched.add(ch)
-        return [_override(target, values)]
+        msg, out = self._command, self._channels(pwm)
+        if out.keys() != self._driven:   # first tick (or, never seen, a backend that drives others now)
+            for ch in self._driven - out.keys():
+                setattr(msg, CHANNEL_FIELDS[ch], NO_CHANGE if ch <= 8 else 0)
+            self._driven = frozenset(out)
+            self.touched.update(out)
+        msg.target_system = target
+        for ch, v in out.items():
+            setattr(msg, CHANNEL_FIELDS[ch], int(v))
+        return (msg,)
 
     def release(self, mav, target):
         values = [NO_CHANGE] * 8 + [0] * 10
@@ -170,11 +161,13 @@ class RcOverrideBackend(RcChannelsBackend):
                                     f"{[self.functions[self.channels.index(b)] for b in bad]}); "
                                     "use rc-passthrough or servo")
         self.steer_ch, self.thr_ch = int(params.get("RCMAP_ROLL", 1)), int(params.get("RCMAP_THROTTLE", 3))
+        # (actuator, RC channel) of the RCIN passthrough outputs
+        self._rcin = tuple((i, f - RCIN1 + 1) for i, f in enumerate(self.functions) if RCIN1 <= f <= RCIN16)
 
     def _channels(self, pwm):
         out: dict[int, int] = {}
-        norm = {f: servo_normalised(pwm[i], n, self.p, sv)
-                for i, (n, f, sv) in enumerate(zip(self.channels, self.functions, self._servo))}
+        norm = {f: servo_normalised(p, n, self.p, sv) for p, n, f, sv in zip(pwm, self.channels, self.functions,
+                                                                             self._servo)}
         if self.frame == "sub":
             for f, ch in SUB_MOTOR_CHANNEL.items():
                 if f in norm:
@@ -188,9 +181,8 @@ class RcOverrideBackend(RcChannelsBackend):
             out[self.thr_ch] = self._stick(norm[THROTTLE], self.thr_ch)
         if GROUND_STEERING in norm:
             out[self.steer_ch] = self._stick(norm[GROUND_STEERING], self.steer_ch)
-        for i, f in enumerate(self.functions):
-            if RCIN1 <= f <= RCIN16:
-                out[f - RCIN1 + 1] = int(round(pwm[i]))
+        for i, ch in self._rcin:
+            out[ch] = int(round(pwm[i]))
         return out
 
 
