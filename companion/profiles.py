@@ -190,8 +190,10 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
     with Y_pos the lateral position loop's correction (its PD and switching terms, without the
     weather it cancels), X the along loop's whole command, G ``weathervane_position_gain``, F_ref
     ``weathervane_reference_force_n`` and T ``weathervane_time_constant_s``, times
-    min(1, |F_w| / ``weathervane_min_force_n``)^2 with F_w the weather's force (``weather_n``,
-    body frame, what the observers estimate).  It rests only where
+    min(1, max(|F_w| / ``weathervane_min_force_n``, |e_y| / E - 1))^2 with F_w the weather's force
+    (``weather_n``, body frame, what the observers estimate), e_y the lateral position error (2 s
+    mean) and E ``weathervane_error_dead_band_m`` (0: that term is left out).  The held heading's
+    rate goes with it (``Setpoint.heading_rate_rad_s``: the heading loop's feed-forward).  It rests only where
     the lateral loop asks for nothing: on the point, with the bow (or the stern, sgn(X)) where the
     weather needs no force across it, i.e. integral action on the lateral error through the
     heading, the lateral velocity in Y_pos its damping.  Turning towards the weather's force
