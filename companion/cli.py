@@ -357,8 +357,12 @@ def _check_log_csv(path: Path) -> None:
 
 
 def _cmd_bench(args) -> int:
-    bench = _tools("bench").bench
-    records = bench(seconds=args.seconds)
+    tools = _tools("bench")
+    if args.pipeline:
+        record = tools.pipeline_bench(seconds=args.seconds if args.seconds is not None else 60.0)
+        print(json.dumps(record, indent=1) if args.json else str(record))
+        return 0
+    records = tools.bench(seconds=args.seconds if args.seconds is not None else 10.0)
     print(json.dumps(records, indent=1) if args.json else "\n".join(str(r) for r in records))
     return 0
 
@@ -488,7 +492,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_plot)
     p = sub.add_parser("bench", help="tick cost and period jitter over the real MAVLink path", parents=[common])
     p.add_argument("--json", action="store_true")
-    p.add_argument("--seconds", type=usage.positive_seconds, default=10.0)
+    p.add_argument("--seconds", type=usage.positive_seconds,
+                   help="seconds at each rate (default 10); with --pipeline, of the recorded closed loop (default 60)")
+    p.add_argument("--pipeline", action="store_true",
+                   help="the pure pipeline alone, in one process: Pipeline.tick on a lockstep run's estimates, hot")
     p.set_defaults(func=_cmd_bench)
     return parser
 

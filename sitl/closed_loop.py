@@ -98,10 +98,12 @@ class Trace:
 def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, mission: Mission,
                     environment: EnvironmentConfig | None = None, seed: int = 0,
                     initial_state=None, plant_dt_s: float = DEFAULT_DT_S, link: LinkImpairment | None = None,
-                    sensors: SensorNoise | None = None) -> Trace:
+                    sensors: SensorNoise | None = None, pipeline: Pipeline | None = None) -> Trace:
+    """``pipeline``: the companion's pipeline to drive (default: a new one from the three files;
+    ``companion bench --pipeline`` passes one that records what it was given)."""
     vessel = Vessel(plant, environment, dt_s=plant_dt_s, seed=seed)
     vessel.reset(state=initial_state)
-    pipe = Pipeline(model_vehicle, controller, mission)
+    pipe = pipeline if pipeline is not None else Pipeline(model_vehicle, controller, mission)
     dt = 1.0 / controller.rate_hz
     substeps = max(1, int(round(dt / vessel.dt_s)))
     total = sum(s.duration_s for s in mission.steps)

@@ -1,4 +1,5 @@
-"""``companion bench``: the control tick over the real MAVLink path, at 50 and 100 Hz.
+"""``companion bench``: the control tick over the real MAVLink path, at 50 and 100 Hz;
+``companion bench --pipeline``: the pure pipeline alone, in one process.
 
 The bundled SITL runs in real time as its own process (mu_asv, station keeping in wind and
 waves); the companion connects over UDP and drives it on the wall clock.  Reported per rate:
@@ -7,6 +8,14 @@ allocation, encoding and sending; the log row is outside it), pipeline = the pur
 of it (guidance, control, allocation), tick_over_pipeline = their ratio (what a slower boat
 computer keeps), period jitter = |actual period - nominal|,
 overruns, and the companion's CPU time as a share of one core.
+
+``pipeline_bench``: ``Pipeline.tick`` (guidance, control, allocation) timed on the navigation
+estimates of a lockstep closed loop of the same boat in the same sea (the SITL's sensor noise
+through the companion's estimator), replayed on a fresh pipeline several times: no SITL process,
+no link, no sleeps, so the figure is the code's own, hot, and repeatable to a few per cent on a
+shared machine (the 50 Hz bench's pipeline figure also carries the CPU's wake-up after each
+sleep: 2.5-3.5 times this on the development VM).  Per repeat the median over the ticks; reported
+their median and minimum (other work on the machine only adds), and the median p99.
 """
 from __future__ import annotations
 
@@ -54,3 +63,46 @@ def bench(seconds: float = 10.0, rates=(50.0, 100.0)) -> list[dict]:
                         "pipeline_us": {k: round(v, 1) for k, v in stats["pipeline_us"].items()},
                         "tick_over_pipeline": {k: round(v, 2) for k, v in stats["tick_over_pipeline"].items()}})
     return records
+
+
+def pipeline_bench(seconds: float = 60.0, repeats: int = 7) -> dict:
+    import numpy as np
+
+    from companion.pipeline import Pipeline
+    from sitl.closed_loop import SensorNoise, run_closed_loop
+    from sitl.environment import EnvironmentConfig
+
+    vehicle = load_vehicle("mu_asv")
+    controller = load_controller("mu_asv_station")
+    mission = parse_mission({"name": "bench", "steps": [{"duration_s": seconds, "hold": "here", "heading_deg": 0}]},
+                            "<bench>")
+
+    class Recorded(Pipeline):
+        """Records each tick's inputs (the estimates the closed loop gave it)."""
+
+        def __init__(self):
+            super().__init__(vehicle, controller, mission)
+            self.inputs = []
+
+        def tick(self, nav, now_s, dt):
+            self.inputs.append((nav, now_s, dt))
+            return super().tick(nav, now_s, dt)
+
+    recorded = Recorded()
+    run_closed_loop(vehicle, vehicle, controller, mission,
+                    EnvironmentConfig(wind_speed_m_s=10.0, wind_from_deg=0.0, wave_hs_m=0.3), seed=1,
+                    sensors=SensorNoise(), pipeline=recorded)
+    medians, p99s = [], []
+    clock = WallClock().wall   # monotonic, ns resolution
+    for _ in range(repeats):
+        pipe, ticks_us = Pipeline(vehicle, controller, mission), []
+        for nav, now_s, dt in recorded.inputs:
+            t0 = clock()
+            pipe.tick(nav, now_s, dt)
+            ticks_us.append((clock() - t0) * 1e6)
+        medians.append(float(np.median(ticks_us)))
+        p99s.append(float(np.percentile(ticks_us, 99)))
+    return {"scenario": "mu_asv, mu_asv_station, hold, wind 10 m/s, waves 0.3 m, SITL sensor noise",
+            "ticks": len(recorded.inputs), "repeats": repeats,
+            "pipeline_us": {"median": round(float(np.median(medians)), 1), "min": round(min(medians), 1),
+                            "p99": round(float(np.median(p99s)), 1)}}
