@@ -94,8 +94,6 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return min(max(x, lo), hi)
 
 
-
-
 class ForceAllocator:
     """Pure apart from its model of the actuators' own state (thruster and fin lags), which it returns.
 
@@ -288,12 +286,12 @@ class ForceAllocator:
                 key = ("fast", dofs) if static else None
                 residual, rest = [], []   # tau less what the slow ones give now, and once they have arrived
                 for t, row in zip(tau, b_rows):
-                    now_n = arrived = 0.0
+                    slow_now = slow_arrived = 0.0
                     for i in slow:
-                        now_n += row[i] * predicted[i]
-                        arrived += row[i] * u_all[i]
-                    residual.append(t - now_n)
-                    rest.append(t - arrived)
+                        slow_now += row[i] * predicted[i]
+                        slow_arrived += row[i] * u_all[i]
+                    residual.append(t - slow_now)
+                    rest.append(t - slow_arrived)
                 for i, x in zip(fast, self._solve(fast, b, b_rows, w, residual, key)):
                     u_cmd[i] = x
                 # what the fast ones would give once the slow ones have arrived
@@ -313,12 +311,12 @@ class ForceAllocator:
         new_state = tuple(new_state)
         achieved, limits = [], {}
         for d, t, row in zip(DOFS, tau, b_rows):
-            now_n = arrived = 0.0   # per DOF: what the modelled actuators give now, and once they arrive
+            given_now = given_later = 0.0   # per DOF: what the modelled actuators give now, and once they arrive
             for bi, x, x_all in zip(row, new_state, u_all):
-                now_n += bi * x
-                arrived += bi * x_all
-            achieved.append(now_n)
-            sh = t - arrived   # the shortfall once the actuators arrive
+                given_now += bi * x
+                given_later += bi * x_all
+            achieved.append(given_now)
+            sh = t - given_later   # the shortfall once the actuators arrive
             limits[d] = 0 if abs(sh) <= 0.02 * abs(t) + 1e-6 else (1 if sh > 0 else -1)
         achieved = tuple(achieved)
         return AllocationResult(tuple(pwm), limits, tuple(u_cmd), achieved, dict(zip(DOFS, achieved))), new_state

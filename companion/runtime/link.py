@@ -128,6 +128,7 @@ class HeartbeatMessage(FastPack, mavlink2.MAVLink_heartbeat_message):
         super().__init__(mavutil.mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                          mavutil.mavlink.MAV_STATE_ACTIVE, 3)
 
+
 FLUSH_GRACE_S = 0.15  # after the peer's TCP acknowledged our bytes: time for its loop to read them
 
 
