@@ -46,7 +46,7 @@ def test_a_weak_current_across_the_hull_turns_the_bow_the_weather_law_never_did(
     the boat sat 6-7 m down-current; the position law turns the bow into it and holds.  Below the
     weather's threshold the turn has its authority from the lateral error beyond 0.4 m
     (weathervane_error_dead_band_m), so the bow rests short of the current's bearing once the
-    error is inside that (without it: 2.1 m, bow within 2 deg of -90, the drift while it turned)."""
+    error is inside that (without it: 2.1 m, the drift while the bow turned the whole 90 deg)."""
     cfg = load_controller("mu_asv_station")
     weak = EnvironmentConfig(current_speed_m_s=0.1, current_to_deg=90.0)
     for seed in (1, 2):
