@@ -14,6 +14,8 @@ Release: channels 1-8 with 0, 9-18 with 65534; servos back to trim.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from dataclasses import dataclass
 
 from pymavlink import mavutil
@@ -98,7 +100,9 @@ class Backend:
             rc = self._rc[ch] = stick_params(ch, self.p)
         return stick_pwm(normalised, ch, self.p, rc)
 
-    def messages(self, mav, target: int, pwm: tuple[float, ...]) -> list:
+    def messages(self, mav, target: int, pwm: tuple[float, ...]) -> Sequence:
+        """This tick's command messages, to send at once: a backend may refill the same message
+        object on the next tick (``RcChannelsBackend``), so a caller must not keep them."""
         raise NotImplementedError
 
     def release(self, mav, target: int) -> list:
