@@ -15,7 +15,6 @@ Release: channels 1-8 with 0, 9-18 with 65534; servos back to trim.
 from __future__ import annotations
 
 from collections.abc import Sequence
-
 from dataclasses import dataclass
 
 from pymavlink import mavutil
