@@ -185,11 +185,13 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
     bow thruster also yaws it, and its mains serve surge alone) moves sideways by turning its
     strong along force.  The held heading turns at
 
-        psi_dot = atan2(G Y_pos sgn(X), |X| + F_ref) / T
+        psi_dot = a (1 + |a| / A) / T,    a = atan2(G Y_pos sgn(X), |X| + F_ref)
 
     with Y_pos the lateral position loop's correction (its PD and switching terms, without the
     weather it cancels), X the along loop's whole command, G ``weathervane_position_gain``, F_ref
-    ``weathervane_reference_force_n`` and T ``weathervane_time_constant_s``, times
+    ``weathervane_reference_force_n``, T ``weathervane_time_constant_s`` and A
+    ``weathervane_fast_angle_deg`` (0: the factor is left out; far off, a up to 90 deg, the turn
+    runs faster, while near its rest it keeps T's slow pace against the noise), times
     min(1, max(|F_w| / ``weathervane_min_force_n``, |e_y| / E - 1))^2 with F_w the weather's force
     (``weather_n``, body frame, what the observers estimate), e_y the lateral position error (2 s
     mean) and E ``weathervane_error_dead_band_m`` (0: that term is left out).  The held heading's
@@ -222,7 +224,12 @@ def _weathervane_on_position(st, sp: Setpoint, along_n: float, lateral_n: float,
         error = _filtered("weather_e", lateral_error_m, WEATHER_FORCE_FILTER_S, internal, dt, store)
         share = max(share, abs(error) / st.weathervane_error_dead_band_m - 1.0)
     authority = min(1.0, share) ** 2
-    rate = authority * math.atan2(sign * fy, abs(fx) + st.weathervane_reference_force_n) / st.weathervane_time_constant_s
+    angle = math.atan2(sign * fy, abs(fx) + st.weathervane_reference_force_n)
+    rate = authority * angle / st.weathervane_time_constant_s
+    if st.weathervane_fast_angle_deg > 0.0:
+        # far off (a current across the bow at the start: up to 90 deg) the bow turns faster: at
+        # 1 / T alone a 0.4 m/s current drifted the boat 5-7 m before the mains faced it
+        rate *= 1.0 + abs(angle) / math.radians(st.weathervane_fast_angle_deg)
     held = wrap_pi(held + dt * rate)
     store["weather_heading"], store["weather_step"], store["weather_sign"] = held, step, sign
     return evolve(sp, heading_rad=held, heading_rate_rad_s=rate)

@@ -15,7 +15,8 @@ import numpy as np
 from companion.config.controller import Controller
 from companion.config.mission import Mission
 from companion.config.vehicle import Vehicle
-from companion.estimation import EARTH_RADIUS_M, AttitudeObservation, GpsObservation, NavEstimate, update
+from companion.estimation import (EARTH_RADIUS_M, AttitudeObservation, EstimatorParams, GpsObservation, NavEstimate,
+                                  update)
 from companion.frames import (EAST, HEADING, NORTH, ROLL, ROLL_RATE, SURGE, SWAY, YAW_RATE, body_to_ned, wrap_pi)
 from companion.pipeline import Pipeline
 from sitl.environment import EnvironmentConfig
@@ -60,8 +61,8 @@ class SensorNoise:
 class _Sensed:
     """The companion's view of the plant through noisy sensors and its estimator (seeded)."""
 
-    def __init__(self, noise: SensorNoise, seed: int, home=DEFAULT_HOME):
-        self.noise, self.home = noise, home
+    def __init__(self, noise: SensorNoise, seed: int, params: EstimatorParams, home=DEFAULT_HOME):
+        self.noise, self.home, self.params = noise, home, params
         self.rng = np.random.default_rng([seed, 11])
         self.est = NavEstimate(origin=home)
         self.next_fix_s = 0.0
@@ -82,7 +83,7 @@ class _Sensed:
                                       3, 0.8 + 0.2 * n.gps_noise_m))
         att = AttitudeObservation(t_s, x[ROLL], wrap_pi(x[HEADING] + self.rng.normal(0.0, math.radians(n.heading_noise_deg))),
                                   x[ROLL_RATE], x[YAW_RATE] + self.rng.normal(0.0, math.radians(n.yaw_rate_noise_deg_s)))
-        self.est = update(self.est, t_s, gps, [att])
+        self.est = update(self.est, t_s, gps, [att], self.params)
         return self.est
 
 
@@ -112,7 +113,8 @@ def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, missi
     telemetry = collections.deque(maxlen=link.delay_ticks + 1)
     commands = collections.deque([pipe.neutral()] * (link.delay_ticks + 1), maxlen=link.delay_ticks + 1)
     seen, applied = None, pipe.neutral()
-    sensed = _Sensed(sensors, seed) if sensors is not None else None
+    sensed = (_Sensed(sensors, seed, EstimatorParams(accel_std_m_s2=controller.navigation.accel_std_m_s2))
+              if sensors is not None else None)
     ts, xs, ps, sps, diags = [], [], [], [], []
     while vessel.time_s < total - 1e-9 and not pipe.progress.done:
         measured = list(vessel.state)

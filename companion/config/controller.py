@@ -153,6 +153,11 @@ class StationKeeping:
                                                       "2 s mean) beyond this turns the bow whatever the weather, "
                                                       "by (e / this - 1)^2, fully at twice it (the larger of this "
                                                       "and the weather's share counts); 0 = the weather's force alone")
+    weathervane_fast_angle_deg: float = number(0.0, 180.0, default=0.0,
+                                               doc="weathervane_law position: the turn runs (1 + angle / this) "
+                                                   "times faster while the bow is far off where the lateral loop "
+                                                   "wants it, so a current across the bow turns it in seconds, "
+                                                   "not a minute; 0 = at 1 / weathervane_time_constant_s always")
     weathervane_reference_force_n: float = number(0.1, 1e5, default=5.0,
                                                   doc="weathervane_law position: added to the along force, so "
                                                       "that with little along force the turn stays gentle")
@@ -168,6 +173,16 @@ class StationKeeping:
     lateral_weight: float = number(0.0, 1.0, default=1.0,
                                    doc="allocation priority of the sway force against yaw (a bow thruster "
                                        "that also yaws the hull gets little)")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Navigation:
+    """The position filter's settings (``companion.estimation``): the GPS fixes' noise is the
+    autopilot's to report (eph), the hull's motion is the controller file's to know."""
+    accel_std_m_s2: float = number(0.01, 10.0, default=0.3,
+                                   doc="process noise of the filter's constant-velocity model: the "
+                                       "accelerations it expects; lower smooths the GPS noise out of the "
+                                       "velocity and position more, at the cost of lag")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -234,6 +249,7 @@ class Controller:
     heading: HeadingLoop = field(default_factory=HeadingLoop)
     station: StationKeeping = field(default_factory=StationKeeping)
     guidance: Guidance = field(default_factory=Guidance)
+    navigation: Navigation = field(default_factory=Navigation)
     safety: SafetyLimits = field(default_factory=SafetyLimits)
     engage: Engage = field(default_factory=Engage)
     source: str = text(default="")

@@ -44,7 +44,6 @@ HEARTBEAT_STATE_MAX_AGE_S = 5.0  # the arming state and mode come only with HEAR
 RELEASE_REPEAT_S = 0.3  # vehicle seconds of repeated release frames at the end
 TRANSFER_S = engage.TRANSFER_S
 POSITION_PROFILES = (Profile.STATION_KEEPING, Profile.WAYPOINTS)
-ESTIMATOR_PARAMS = EstimatorParams()   # frozen: built once, not on every tick
 
 
 NO_DIAGNOSTICS = MappingProxyType({})
@@ -84,6 +83,8 @@ class Companion:
         self.arm = arm
         self.safety_params = safety_params or safety.SafetyParams.from_limits(controller.safety)
         self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
+        # frozen: built once, not on every tick
+        self.estimator_params = EstimatorParams(accel_std_m_s2=controller.navigation.accel_std_m_s2)
         self.overrun_periods = overrun_periods or controller.safety.overrun_periods
         self.abort_on_fault = abort_on_fault  # step tests: a fault ends the run instead of waiting to resume
         self.set_override_timeout = set_override_timeout  # PARAM_SET RC_OVERRIDE_TIME 1 if longer, checked
@@ -396,7 +397,7 @@ class Companion:
             self._resync()
             now = self.clock.now()
         self._watch_streams(now)
-        self.nav = update(self.nav, now, self.tel.gps, self.tel.att, ESTIMATOR_PARAMS, self.tel.home)
+        self.nav = update(self.nav, now, self.tel.gps, self.tel.att, self.estimator_params, self.tel.home)
         self.tel.clear_observations()
         manual_faults = self._manual_inputs(now)
         auto = self.control_mode == ControlMode.AUTO

@@ -71,6 +71,23 @@ source: >
   gain): the campaign's station heading failures 8 -> 0.  A proportional part of the turn
   (the bow pointed further at once) passed 13-22 of 67 but lost the heading over the lossy link
   (p95 6-8 deg against 2): not used.
+  weathervane_fast_angle_deg 60 and navigation accel_std_m_s2 0.2: of the 67 station cases
+  left failing, most were the first minute's drift not yet made good: started bow into the wind
+  with a current across it, the bow turned at 1 / 20 s (90 deg in most of a minute) while the
+  current swept the boat 4-7 m off (case 105, 0.5 m/s: 7.4 m, p95 2.2 m).  Far off its rest the
+  turn now runs (1 + angle / 60 deg) times faster (case 105: 4.5 m, p95 0.87 m); near its rest
+  it keeps the slow pace (with 0.15 below, seed 1: 20 deg turned too readily, 15 of 67 over
+  1.5 m; 30 / 45 / 60 deg passed 14 / 17 / 16; 45 cost the lossy link's heading, p95 2.04 deg
+  against the test's 2, 60 leaves 1.81).  The position
+  filter's process noise 0.2 instead of 0.3 keeps a fifth of the GPS velocity noise (x1-2 in
+  the campaign) out of the position loops; 0.15 helped the campaign as much but cost calm water
+  (p95 0.42 m, mains std 45-50 us), 0.1 and below lag (0.04: median 1.37 m).  Campaign station
+  cases, seed 1 / seed 2: passes 8 -> 14 / 18 -> 22, over 1.5 m 5 -> 1 / 7 -> 4, median p95
+  0.76 -> 0.72 / 0.70 -> 0.58 m, p90 1.38 -> 1.10 / 1.53 -> 1.07 m; the speed and heading tasks
+  unchanged (53 and 53 of 67 and 66); calm water p95 0.29 / 0.36 / 0.29 m (seeds 1-3, before
+  0.33 / 0.37 / 0.27), mains std 32-43 us; 160 ms each way and 20 % loss: heading p95 0.66 /
+  1.81 / 0.96 deg.  Adding the weather's own force across the hull to the turn (the bow also
+  pointed into the weather before the boat drifts) was worse: median 0.76 -> 0.93 m.
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
@@ -86,7 +103,9 @@ station:
   weathervane_law: position
   weathervane_position_gain: 8.0
   weathervane_error_dead_band_m: 0.4
+  weathervane_fast_angle_deg: 60.0
   weathervane_reference_force_n: 5.0
   thruster_dead_zone: 0.02
   lateral_weight: 0.05
+navigation: {accel_std_m_s2: 0.2}
 safety: {on_cannot_hold: into_wind}

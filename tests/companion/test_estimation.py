@@ -79,3 +79,35 @@ def test_the_surge_loop_reads_the_fix_only_where_the_controller_file_asks():
     assert _surge_measured(load_controller("mu_asv_station"), est) == 1.01          # gps_fix
     assert _surge_measured(load_controller("otter_surge_heading"), est) == pytest.approx(0.98)   # filtered
     assert _surge_measured(load_controller("mu_asv_station"), replace(est, fix_surge_m_s=None)) == pytest.approx(0.98)
+
+
+def _held_boat_estimate_std(accel_std_m_s2: float) -> tuple[float, float]:
+    """A boat at rest, 0.6 m GPS noise (the campaign's x2) and 0.1 m/s on the velocity: the
+    estimate's position and velocity std after the first 10 s."""
+    from companion.estimation import EstimatorParams
+    params = EstimatorParams(accel_std_m_s2=accel_std_m_s2)
+    rng = np.random.default_rng(5)
+    est, pos, vel = NavEstimate(), [], []
+    for k in range(5000):          # 100 s at 50 Hz, fixes at 5 Hz
+        t = k * 0.02
+        gps = []
+        if k % 10 == 0:
+            vn, ve = rng.normal(0, 0.1, 2)
+            gps = [_fix(t, rng.normal(0, 0.6), rng.normal(0, 0.6), math.hypot(vn, ve), math.degrees(math.atan2(ve, vn)))]
+        est = update(est, t, gps, [AttitudeObservation(t, 0.0, 0.0, 0.0, 0.0)], params, origin=ORIGIN)
+        if t > 10:
+            pos.append(est.north_m)
+            vel.append(est.x[2])
+    return float(np.std(pos)), float(np.std(vel))
+
+
+def test_a_lower_process_noise_keeps_more_of_the_gps_noise_out_of_a_held_boats_estimate():
+    """The controller file's navigation.accel_std_m_s2 (the mu_asv's station file: 0.2 against the
+    default 0.3): what the position loops see of the GPS noise when the boat holds still.  The
+    velocity is the part that gains (the position is set by the fixes' weight, eph 0.3 m here)."""
+    pos_03, vel_03 = _held_boat_estimate_std(0.3)
+    pos_02, vel_02 = _held_boat_estimate_std(0.2)
+    print(f"0.3: {pos_03:.3f} m, {vel_03:.3f} m/s; 0.2: {pos_02:.3f} m, {vel_02:.3f} m/s")
+    assert vel_02 < 0.85 * vel_03               # measured 0.027 against 0.034 m/s
+    assert pos_02 < 1.02 * pos_03               # the position no worse: 0.092 m both
+    assert pos_03 < 0.15 and vel_03 < 0.05      # both well inside one 0.6 m fix, 0.1 m/s

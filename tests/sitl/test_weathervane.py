@@ -32,7 +32,7 @@ def test_weathervaning_holds_station_across_a_current_a_fixed_heading_cannot():
     cfg = load_controller("mu_asv_station")
     on_m, on_heading = _hold(cfg)
     off_m, _ = _hold(replace(cfg, station=replace(cfg.station, weathervane_time_constant_s=0.0)))
-    assert on_m < 2.0, on_m                     # measured 1.2 m (the drift before the bow has turned)
+    assert on_m < 1.0, on_m                     # measured 0.55 m (1.2 m before the faster turn far off)
     assert off_m > 20.0, off_m                  # measured 56 m: swept away
     assert abs(on_heading + 90.0) < 20.0, on_heading   # bow west, into the current setting east
 
@@ -53,9 +53,9 @@ def test_a_weak_current_across_the_hull_turns_the_bow_the_weather_law_never_did(
         on_m, on_heading = _hold(cfg, weak, seed)
         old_m, old_heading = _hold(_law(cfg, "weather"), weak, seed)
         print(f"seed {seed}: position law p95 {on_m:.2f} m, bow {on_heading:.0f} deg; weather law {old_m:.2f} m, {old_heading:.0f} deg")
-        assert on_m < 1.0, on_m                 # measured 0.80, 0.80 m
-        assert old_m > 5.0, old_m               # measured 7.6, 6.8 m
-        assert abs(on_heading + 90.0) < 20.0, on_heading   # measured -83, -75 deg
+        assert on_m < 0.9, on_m                 # measured 0.45, 0.65 m (0.80, 0.80 before the filter's 0.2)
+        assert old_m > 5.0, old_m               # measured 7.5, 6.9 m
+        assert abs(on_heading + 90.0) < 20.0, on_heading   # measured -94, -83 deg
 
 
 def test_in_calm_water_the_heading_stays():
@@ -68,20 +68,21 @@ def test_in_calm_water_the_heading_stays():
                              link=LinkImpairment(delay_ticks=2, seed=seed))
         h = np.degrees((tr.state[tr.t > 30.0, 2] + math.pi) % (2 * math.pi) - math.pi)
         print(f"seed {seed}: heading {h.min():.1f} .. {h.max():.1f} deg")
-        assert np.max(np.abs(h)) < 3.0          # measured within 0.5 and 1.9 deg
+        assert np.max(np.abs(h)) < 3.0          # measured within 0.6 and 2.5 deg
 
 
 def test_the_campaigns_station_cases_stay_within_a_metre_where_the_weather_law_drifted_metres():
     """The first 8 station cases of `sitl evaluate --campaign` (seed 1: wind to 12 m/s, currents to
     0.4 m/s from any side, plant mismatch, GPS noise x1-2, 120 ms delay).  The 0.5 m target is
     still missed in most (the 2 s drive's position loops are soft), but the drift is gone:
-    p95 0.51-1.06 m, median 0.78 m (0.50-1.13 m, median 0.93 m without the error dead band and
-    the heading feed-forward), where the weather law left 2.5-8.1 m (median 4.9 m)."""
+    p95 0.46-1.07 m, median 0.55 m (0.51-1.06 m, median 0.78 m with the filter's default process
+    noise and without the faster turn far off; 0.50-1.13 m, median 0.93 m without the error dead
+    band and the heading feed-forward either), where the weather law left 2.5-8.1 m (median 4.9 m)."""
     from sitl import campaign
     cases = [c for c in campaign.draw_cases("mu_asv", 24, seed=1) if c.task == "station"][:8]
     p95 = sorted(campaign.run_case(c)["metrics"]["p95_m"] for c in cases)
     print("station p95 m:", [round(x, 2) for x in p95])
-    assert p95[-1] < 1.2 and p95[3] < 0.8 and p95[0] < 0.6
+    assert p95[-1] < 1.2 and p95[3] < 0.6 and p95[0] < 0.5
 
 
 def test_a_current_under_the_weather_threshold_no_longer_drifts_the_boat_metres(monkeypatch):
@@ -92,8 +93,40 @@ def test_a_current_under_the_weather_threshold_no_longer_drifts_the_boat_metres(
     cases = {c.index: c for c in campaign.draw_cases("mu_asv", 187, seed=1)}
     p95 = {i: campaign.run_case(cases[i])["metrics"]["p95_m"] for i in (168, 186)}
     print("p95 m:", p95)
-    assert p95[168] < 0.9 and p95[186] < 0.9, p95       # measured 0.68, 0.65 m
+    assert p95[168] < 0.9 and p95[186] < 0.9, p95       # measured 0.71, 0.50 m
     cfg = load_controller("mu_asv_station")
     without = replace(cfg, station=replace(cfg.station, weathervane_error_dead_band_m=0.0))
     monkeypatch.setattr(campaign, "load_controller", lambda name: without)
-    assert campaign.run_case(cases[168])["metrics"]["p95_m"] > 2.5        # measured 3.4 m
+    assert campaign.run_case(cases[168])["metrics"]["p95_m"] > 2.5        # measured 2.7 m (3.4 before the filter's 0.2)
+
+
+def test_a_strong_current_across_the_bow_turns_it_in_seconds_not_a_minute(monkeypatch):
+    """Campaign case 105: 0.5 m/s of current 88 deg off the bow in 1.1 m/s wind.  At 1 / 20 s the
+    turn to face it (90 deg) took most of a minute, the current swept the boat 7.4 m off and the
+    judged minute still held its return; far off the turn now runs up to (1 + angle / 60 deg)
+    times faster (weathervane_fast_angle_deg)."""
+    from sitl import campaign
+    from sitl.closed_loop import run_closed_loop
+    case = {c.index: c for c in campaign.draw_cases("mu_asv", 106, seed=1)}[105]
+    runs = {}
+    real_run = run_closed_loop
+
+    def keep(*a, **kw):
+        tr = real_run(*a, **kw)
+        runs["trace"] = tr
+        return tr
+
+    monkeypatch.setattr(campaign, "run_closed_loop", keep)
+    cfg = load_controller("mu_asv_station")
+    for fast in (cfg.station.weathervane_fast_angle_deg, 0.0):
+        monkeypatch.setattr(campaign, "load_controller",
+                            lambda name, f=fast: replace(cfg, station=replace(cfg.station, weathervane_fast_angle_deg=f)))
+        p95 = campaign.run_case(case)["metrics"]["p95_m"]
+        tr, sp = runs["trace"], runs["trace"].setpoints[0]
+        worst = float(np.max(np.hypot(tr.state[:, 0] - sp.hold_north_m, tr.state[:, 1] - sp.hold_east_m)))
+        runs[fast] = (p95, worst)
+    print("fast turn (p95, worst) m:", {k: v for k, v in runs.items() if k != "trace"})
+    fast_p95, fast_worst = runs[cfg.station.weathervane_fast_angle_deg]
+    slow_p95, slow_worst = runs[0.0]
+    assert fast_worst < 5.0 and slow_worst > 6.0, (fast_worst, slow_worst)   # measured 4.5, 7.4 m
+    assert fast_p95 < 1.0 and slow_p95 > 1.5, (fast_p95, slow_p95)           # measured 0.87, 2.2 m
