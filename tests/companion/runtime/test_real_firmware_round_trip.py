@@ -2,13 +2,16 @@
 (``../shared/ardupilot``, ``--model motorboat``): ``companion init -> steptest -> identify ->
 run`` as a user types them, no hand-written number in the vehicle file.
 
-Skipped with the reason when that folder is absent (a user's fresh clone).  Instances -I 10,
-11 and 13 (TCP 5860, 5870, 5890), each started in a temporary working folder and stopped by its PID;
-5x real time (8x aborted once mid-sweep under the full suite).
+Skipped with the reason when that folder is absent (a user's fresh clone).  Instances -I 10 (the
+step test), then 11, 13, 40 and 41 (TCP 5870, 5890, 6160, 6170: the four runs on the identified
+file and its deliberately wrong copies, each on its own fresh boot, at the same time), each started
+in a temporary working folder and stopped by its PID; 5x real time (8x aborted once mid-sweep
+under the full suite).
 """
 from __future__ import annotations
 
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -53,13 +56,48 @@ def test_real_motorboat_init_steptest_identify_then_run_meets_the_issue_targets(
     e = [p.e_per_gain for p in v.surge.e_curve]
     assert len(e) == 3 and e[0] > e[1] > e[2]
     assert v.yaw.by == "rudder" and 0.05 <= v.yaw.tau_positive_s <= 0.3   # the rudder answers in ~0.1 s
-    with Rover(tmp_path, instance=11) as fw:   # a fresh boot pointing north for the mission
-        rows = run_steps(fw.url, ident, "motorboat_identified", tmp_path, SPEEDUP, env)
+    # the four runs are independent (each its own fresh boot pointing north, its own folder): run
+    # at once they take the time of one (~25 s of wall time each instead of ~100 s in a row)
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        identified = pool.submit(_run_on_fresh_boot, tmp_path, 11, ident, tmp_path, env)
+        wrong = {k: pool.submit(_run_on_fresh_boot, tmp_path, instance, _edited(ident, tmp_path / f"e_x{k:g}.yaml",
+                                                                                  _scale_e(k)),
+                                _folder(tmp_path / f"e_x{k:g}"), env)
+                 for k, instance in ((0.5, 13), (2.0, 40))}
+        flipped = pool.submit(_flipped_rudder_run, tmp_path, 41, ident, env)
+        rows = identified.result()
+        rows_wrong = {k: f.result() for k, f in wrong.items()}
+        flipped_stderr = flipped.result()
     print(rows)
     speed, heading = rows["surge m/s"], rows["heading deg"]
     assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0, speed
     assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0, heading
-    _deliberately_wrong_files(tmp_path, ident, env)
+    # the identified file made wrong on purpose: E half and double what was measured still meets
+    # the targets (the law feeds no measurement back through 1/E; bundled motorboat: 0.13 % / 3.4 %
+    # and 2.04 % / 2.8 %), and a rudder pattern of the wrong sign (the init file's CHECK a user can
+    # miss) turns every correction the wrong way: the companion stops commanding and exits 4
+    # instead of circling
+    for k, rows in rows_wrong.items():
+        print(f"E x {k:g}:", rows)
+        speed, heading = rows["surge m/s"], rows["heading deg"]
+        assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0, (k, speed)
+        assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0, (k, heading)
+    print(flipped_stderr[-800:])
+    assert "companion: aborted: " in flipped_stderr and ("cannot hold" in flipped_stderr or "spinning" in flipped_stderr)
+    log = read_log(tmp_path / "flipped" / "run" / "latest" / "companion.csv")
+    active = log["t_s"][log["safety"] == "active"]
+    assert active[-1] - active[0] <= 30.0   # stopped within the first step, not after circling through the mission
+
+
+def _folder(path: Path) -> Path:
+    path.mkdir()
+    return path
+
+
+def _run_on_fresh_boot(tmp_path: Path, instance: int, vehicle: Path, folder: Path, env) -> dict[str, dict]:
+    """The round trip's mission on ``vehicle`` (a fresh boot pointing north on ``instance``): each step's row."""
+    with Rover(tmp_path, instance) as fw:
+        return run_steps(fw.url, vehicle, "motorboat_identified", folder, SPEEDUP, env)
 
 
 def _edited(ident: Path, out: Path, edit) -> Path:
@@ -84,33 +122,16 @@ def _flip_rudder(doc):
         p["weight"] = -p["weight"]
 
 
-def _deliberately_wrong_files(tmp_path: Path, ident: Path, env) -> None:
-    """The identified file made wrong on purpose, each on a fresh boot (instance 13): E half and
-    double what was measured still meets the targets (the law feeds no measurement back through
-    1/E; bundled motorboat: 0.13 % / 3.4 % and 2.04 % / 2.8 %), and a rudder pattern of the wrong
-    sign (the init file's CHECK a user can miss) turns every correction the wrong way: the
-    companion stops commanding and exits 4 instead of circling."""
-    for k in (0.5, 2.0):
-        wrong = _edited(ident, tmp_path / f"e_x{k:g}.yaml", _scale_e(k))
-        (tmp_path / f"e_x{k:g}").mkdir()
-        with Rover(tmp_path, instance=13) as fw:
-            rows = run_steps(fw.url, wrong, "motorboat_identified", tmp_path / f"e_x{k:g}", SPEEDUP, env)
-        print(f"E x {k:g}:", rows)
-        speed, heading = rows["surge m/s"], rows["heading deg"]
-        assert speed["steady_error_pct"] <= 3.0 and speed["overshoot_pct"] <= 10.0, (k, speed)
-        assert heading["steady_error_deg"] <= 2.0 and heading["overshoot_pct"] <= 10.0, (k, heading)
+def _flipped_rudder_run(tmp_path: Path, instance: int, ident: Path, env) -> str:
+    """The identified file with its rudder pattern's sign flipped, on a fresh boot: must exit 4
+    (aborted); its stderr."""
     flipped = _edited(ident, tmp_path / "rudder_flipped.yaml", _flip_rudder)
-    (tmp_path / "flipped").mkdir()
-    with Rover(tmp_path, instance=13) as fw:
-        mission = tmp_path / "flipped" / "mission.yaml"
-        mission.write_text(MISSION.format(u=2.0, d=30.0))
+    mission = _folder(tmp_path / "flipped") / "mission.yaml"
+    mission.write_text(MISSION.format(u=2.0, d=30.0))
+    with Rover(tmp_path, instance) as fw:
         r = subprocess.run([*CLI, "run", "--connect", fw.url, "--vehicle", str(flipped), "--controller",
                             "motorboat_identified", "--mission", str(mission), "--log", str(tmp_path / "flipped" / "run"),
                             "--clock", "vehicle", "--speedup", f"{SPEEDUP:g}", *NO_WATCHDOG, "--arm", "--set-override-timeout"],
                            capture_output=True, text=True, timeout=120, env=env)
-    print(r.stderr[-800:])
     assert r.returncode == 4, r.stderr[-2000:]
-    assert "companion: aborted: " in r.stderr and ("cannot hold" in r.stderr or "spinning" in r.stderr)
-    log = read_log(tmp_path / "flipped" / "run" / "latest" / "companion.csv")
-    active = log["t_s"][log["safety"] == "active"]
-    assert active[-1] - active[0] <= 30.0   # stopped within the first step, not after circling through the mission
+    return r.stderr
