@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.console import Console
 from tests.sitl.sitl_process import SitlProcess, gcs_env
 
 pytestmark = pytest.mark.integration
@@ -77,28 +78,22 @@ def test_mavproxy_headless_drives_the_boat(tmp_path):
              "--nowait", "--streamrate=4"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
             env=gcs_env(tmp_path))
-        out: list[str] = []
-
-        def send(cmd, wait_s):
-            proc.stdin.write(cmd + "\n")
-            proc.stdin.flush()
-            time.sleep(wait_s)
-
+        console = Console(proc)
         try:
-            time.sleep(4.0)  # connect and fetch parameters
-            send("param show SYSID_MYGCS", 1.0)
-            send("mode MANUAL", 1.0)
-            send("arm throttle", 2.0)
-            send("rc 3 1700", 8.0)
-            send("status VFR_HUD", 1.0)
-            send("wp list", 2.0)
-            send("exit", 0.5)
-            out = proc.communicate(timeout=15)[0].splitlines()
+            # connected and the parameters fetched (under a second job 4 s were once not enough)
+            assert console.wait_for(r"Received \d+ parameters"), console.text
+            console.wait_for(r"SYSID_MYGCS\s+\d", console.send("param show SYSID_MYGCS"))
+            console.wait_for(r"DO_SET_MODE", console.send("mode MANUAL"))
+            console.wait_for(r"\bARMED\b", console.send("arm throttle"))
+            console.send("rc 3 1700")
+            time.sleep(8.0)          # the otter speeding up: the speed is asked for 8 s after the throttle
+            console.wait_for(r"groundspeed", console.send("status VFR_HUD"))
+            console.wait_for(r"Saved \d+ waypoints", console.send("wp list"))
+            text = console.end_input(timeout_s=15)
         finally:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
-    text = "\n".join(out)
     assert re.search(r"SYSID_MYGCS\s+255", text), text
     assert "Got COMMAND_ACK: COMPONENT_ARM_DISARM: ACCEPTED" in text
     assert "ARMED" in text
