@@ -1,7 +1,6 @@
 """A process's console (its stdout, or any text stream of it) read by a thread as it prints, so
 that a test sends its next command once the output it waits for is there, not after a fixed
-sleep that a busy machine outlasts (MAVProxy headless: ``tests/sitl/test_ground_stations.py``,
-``tests/companion/test_ground_station_clients.py``)."""
+sleep that a busy machine outlasts (MAVProxy headless: ``tests/sitl/test_ground_stations.py``)."""
 from __future__ import annotations
 
 import re

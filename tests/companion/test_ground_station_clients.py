@@ -18,7 +18,6 @@ from pymavlink import mavutil
 from companion.config.controller import load_controller
 from companion.config.live_params import table
 from companion.statustext import Reassembly
-from tests.console import Console
 from tests.sitl.sitl_process import NO_WATCHDOG, SitlProcess, gcs_env
 from tests.ports import free_udp_port
 
@@ -167,29 +166,26 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gai
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               cwd=tmp_path, env=gcs_env(tmp_path))
 
-        console = Console(mp)
-        n = len(table(load_controller("mu_asv_station")))     # every live gain of the file (64)
+        def send(cmd, wait_s):
+            mp.stdin.write(cmd + "\n")
+            mp.stdin.flush()
+            time.sleep(wait_s)
         try:
-            # the companion's start-up (EKF, arming: MAVProxy sees the boat armed) and MAVProxy's
-            # parameter fetch, waited for (8 s of sleep once); each command then once its answer is there
-            console.wait_for(r"Received \d+ parameters", timeout_s=60.0)
-            console.wait_for(r"\bARMED\b", timeout_s=60.0)
+            time.sleep(8.0)   # the companion's start-up (EKF, arming) and MAVProxy's parameter fetch
             # MAVProxy's console prints the STATUSTEXT of its target component only (the autopilot's,
             # found from the first heartbeat); 0 = every component of the boat, the companion's 191 too
-            console.send("set target_component 0")
-            # the upload's end ("Loaded 4 waypoints from FILE" is its start)
-            console.wait_for(r"Loaded 4 waypoints in|Sent all 4 waypoints", console.send(f"wp load {wp}"))
-            console.wait_for(r"Saved 4 waypoints", console.send("wp list"))
+            send("set target_component 0", 0.5)
+            send(f"wp load {wp}", 4.0)
+            send("wp list", 3.0)
             # the companion's gains: its own component's parameters
-            console.send("set target_component 191")
-            console.wait_for(rf"Received {n} parameters", console.send("param fetch"))
-            console.wait_for(r"ALONG_S11\s+14\.0", console.send("param show ALONG_S11"))
-            console.wait_for(r"ALONG_S11 = 12\.5", console.send("param set ALONG_S11 12.5"))
-            console.wait_for(r"ALONG_S11 100000 refused", console.send("param set ALONG_S11 100000"))
-            console.wait_for(r"ALONG_S11\s+12\.5", console.send("param show ALONG_S11"))
-            # and the mission flown to its first waypoint (the sleeps above gave it ~13 s of wall time)
-            console.wait_for(r"Reached waypoint #1", timeout_s=60.0)
-            out = console.end_input(timeout_s=20)
+            send("set target_component 191", 0.5)
+            send("param fetch", 3.0)
+            send("param show ALONG_S11", 0.5)
+            send("param set ALONG_S11 12.5", 1.0)
+            send("param set ALONG_S11 100000", 1.0)
+            send("param show ALONG_S11", 0.5)
+            send("exit", 0.5)
+            out = mp.communicate(timeout=20)[0]
         finally:
             for p in (mp, comp):
                 if p.poll() is None:
@@ -212,6 +208,7 @@ def test_mavproxy_through_the_companions_gcs_endpoint_loads_a_mission_sets_a_gai
     assert "AP: companion: skipped #2 LAND: a boat does not land" in out
     assert "AP: Reached waypoint #1" in out                    # and flew it
     # the companion's gains through the parameter protocol: listed, shown, set, out of range refused
+    n = len(table(load_controller("mu_asv_station")))     # every live gain of the file (64)
     assert f"Received {n} parameters" in out
     assert re.search(r"ALONG_S11\s+14\.0\n", out) and re.search(r"ALONG_S11\s+12\.5\n", out), out[-2000:]
     assert "AP: companion: ALONG_S11 = 12.5 (was 14)" in out
