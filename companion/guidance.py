@@ -50,15 +50,27 @@ def _step_heading(step: MissionStep, progress: MissionProgress, nav: NavEstimate
     return math.radians(float(step.heading_deg))
 
 
+def stopping_point(nav: NavEstimate, decel_m_s2: float) -> tuple[float, float]:
+    """Where the boat stops if it brakes at ``decel_m_s2`` from its estimated ground velocity: v^2 / 2a
+    ahead along its track, as ArduPilot's Loiter takes its hold point (AR_WPNav::get_stopping_location).
+    0: where it is."""
+    vn, ve = nav.x[2], nav.x[3]
+    if decel_m_s2 <= 0.0:
+        return nav.north_m, nav.east_m
+    ahead_s = math.hypot(vn, ve) / (2.0 * decel_m_s2)    # distance v^2 / 2a = v * (v / 2a)
+    return nav.north_m + vn * ahead_s, nav.east_m + ve * ahead_s
+
+
 def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstimate, now_s: float,
-                     lookahead_m: float, acceptance_radius_m: float) -> tuple[Setpoint, MissionProgress]:
+                     lookahead_m: float, acceptance_radius_m: float,
+                     stopping_decel_m_s2: float = 0.0) -> tuple[Setpoint, MissionProgress]:
     if progress.done or progress.step_index >= len(mission.steps):
         return Setpoint(), evolve(progress, done=True)
     step = mission.steps[progress.step_index]
     if progress.step_start_s is None:  # entering the step: capture what "here" means
         hold = None
-        if step.hold == "here":
-            hold = (nav.north_m, nav.east_m)
+        if step.hold == "here":     # under way: where it can stop, not where it was (it would run past and back)
+            hold = stopping_point(nav, stopping_decel_m_s2)
         elif step.north_m is not None or step.east_m is not None:
             hold = (step.north_m or 0.0, step.east_m or 0.0)
         elif step.lat_deg is not None and nav.origin is not None:
@@ -67,7 +79,7 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
                            waypoint_index=0, leg_start_ned=(nav.north_m, nav.east_m))
     if now_s - progress.step_start_s >= step.duration_s:
         nxt = evolve(MissionProgress(), step_index=progress.step_index + 1)
-        return mission_setpoint(mission, nxt, nav, now_s, lookahead_m, acceptance_radius_m)
+        return mission_setpoint(mission, nxt, nav, now_s, lookahead_m, acceptance_radius_m, stopping_decel_m_s2)
     # one Setpoint per tick, built with all it holds
     index, name = progress.step_index, step.name or f"step {progress.step_index + 1}"
     if step.neutral == "yes":
@@ -80,7 +92,8 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
         target = lat_lon_to_ned(wp.lat_deg, wp.lon_deg, nav.origin)
         if math.hypot(target[0] - nav.north_m, target[1] - nav.east_m) < acceptance_radius_m:
             progress = evolve(progress, waypoint_index=i + 1, leg_start_ned=target)
-            return mission_setpoint(mission, progress, nav, now_s, lookahead_m, acceptance_radius_m)
+            return mission_setpoint(mission, progress, nav, now_s, lookahead_m, acceptance_radius_m,
+                                    stopping_decel_m_s2)
         heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target, lookahead_m)
         return Setpoint(index, name, neutral=False, surge_m_s=step.speed_m_s or 1.0, heading_rad=heading,
                         cross_track_m=cross), progress

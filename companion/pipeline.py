@@ -197,8 +197,9 @@ class Pipeline:
         if self.guide is not None and self.guide.active:   # the autopilot's mission, go-to, hold
             sp = self.guide.setpoint(nav, now_s, self.cfg.guidance.lookahead_m, self.cfg.guidance.acceptance_radius_m)
         else:
-            sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s,
-                                                 self.cfg.guidance.lookahead_m, self.cfg.guidance.acceptance_radius_m)
+            g = self.cfg.guidance
+            sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, g.lookahead_m,
+                                                 g.acceptance_radius_m, g.stopping_decel_m_s2)
         if self.heading_override is not None:
             step, heading = self.heading_override
             if step == sp.step_index and sp.hold_north_m is not None:

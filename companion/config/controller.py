@@ -189,6 +189,10 @@ class Navigation:
 class Guidance:
     lookahead_m: float = number(0.5, 1000.0, default=8.0, doc="line-of-sight lookahead distance")
     acceptance_radius_m: float = number(0.1, 1000.0, default=3.0)
+    stopping_decel_m_s2: float = number(0.0, 50.0, default=0.0,
+                                        doc="a hold: here step entered under way holds where the boat stops "
+                                            "braking at this (v^2 / 2a ahead along its track, as ArduPilot's "
+                                            "Loiter); 0 = where the step began")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -88,6 +88,11 @@ source: >
   0.33 / 0.37 / 0.27), mains std 32-43 us; 160 ms each way and 20 % loss: heading p95 0.66 /
   1.81 / 0.96 deg.  Adding the weather's own force across the hull to the turn (the bow also
   pointed into the weather before the boat drifts) was worse: median 0.76 -> 0.93 m.
+  guidance stopping_decel_m_s2 0.2: a hold entered under way (the demo: at 1 m/s) holds where
+  the boat stops braking at 0.2 m/s^2, 2.5 m ahead, as ArduPilot's Loiter holds its stopping
+  point; held where the step began, the boat ran 5.2 m past it with the mains full astern and
+  was back within 0.5 m after ~50 s; now 2.5 m past, ~25 s (0.1: 5 m ahead, it stopped short and
+  backed 2.7 m off).
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
@@ -108,4 +113,5 @@ station:
   thruster_dead_zone: 0.02
   lateral_weight: 0.05
 navigation: {accel_std_m_s2: 0.2}
+guidance: {stopping_decel_m_s2: 0.2}
 safety: {on_cannot_hold: into_wind}

@@ -45,3 +45,20 @@ def test_waypoints_are_reached_in_order():
     hits = [int(np.argmax(np.hypot(pos[:, 0] - n, pos[:, 1] - e) < 3.0)) for n, e in wps]
     assert all(h > 0 for h in hits) and hits == sorted(hits)
     assert tr.setpoints[-1].neutral  # after the last waypoint the step idles
+
+
+def test_a_hold_here_entered_under_way_holds_where_the_boat_can_stop():
+    """ArduPilot's Loiter holds its stopping point, v^2 / 2a ahead along the track: held where the
+    step began, the mu_asv ran 5.2 m past the point at 1 m/s and came back (demo); its station file
+    brakes at 0.2 m/s^2, 2.5 m ahead."""
+    from companion.guidance import stopping_point
+    m = parse_mission({"name": "m", "steps": [{"duration_s": 60, "hold": "here", "heading_deg": 0}]}, "m")
+    under_way = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 0.6, 0.8), heading_rad=0.9)   # 1 m/s
+    sp, _ = mission_setpoint(m, MissionProgress(), under_way, 100.0, 8.0, 3.0, stopping_decel_m_s2=0.2)
+    assert (sp.hold_north_m, sp.hold_east_m) == pytest.approx((3.0 + 0.6 * 2.5, 4.0 + 0.8 * 2.5))
+    sp, _ = mission_setpoint(m, MissionProgress(), under_way, 100.0, 8.0, 3.0)      # the default: 0
+    assert (sp.hold_north_m, sp.hold_east_m) == (3.0, 4.0)
+    at_rest = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 0.02, -0.01))
+    assert stopping_point(at_rest, 0.2) == pytest.approx((3.0, 4.0), abs=0.002)    # GPS noise moves it ~mm
+    assert load_controller("mu_asv_station").guidance.stopping_decel_m_s2 == 0.2
+    assert load_controller("otter_surge_heading").guidance.stopping_decel_m_s2 == 0.0
