@@ -308,8 +308,9 @@ def test_mavsdk_goto_location_and_a_raw_do_reposition_move_the_hold_point(tmp_pa
 
 def test_the_rc_switch_engages_and_disengages_the_companion_bumpless(tmp_path):
     """Real processes: SIM_RC7 flipped on the SITL (as a pilot's switch) puts the companion
-    (``engage: {source: rc, rc_channel: 7}``) in and out of command within two ticks of the
-    RC_CHANNELS that shows it (10 Hz), outputs slewing from the autopilot's neutral (10 us/tick)."""
+    (``engage: {source: rc, rc_channel: 7}``) in and out of command soon after the RC_CHANNELS
+    that shows it (10 Hz; within two ticks of it on simulated time: test_operator.py), outputs
+    slewing from the autopilot's neutral (10 us/tick)."""
     import yaml
     from companion.config.controller import CONTROLLER_DIR
     data = yaml.safe_load((CONTROLLER_DIR / "mu_asv_station.yaml").read_text())
@@ -360,9 +361,13 @@ def test_the_rc_switch_engages_and_disengages_the_companion_bumpless(tmp_path):
     assert not driving[t <= still_down - 2 * tick_s].any(), err[-2000:]
     on = t[(t >= t_on) & driving][0]
     off = t[(t >= t_off) & ~driving][0]
-    # the companion's RC_CHANNELS come at 10 Hz (its own stream); then the next tick
-    assert on - t_on <= 0.1 + 2 * tick_s + 0.02, on - t_on
-    assert off - t_off <= 0.1 + 2 * tick_s + 0.02, off - t_off
+    # the companion's RC_CHANNELS come at 10 Hz (its own stream); then the next tick: that exact
+    # figure (one RC period + 2 ticks) is asserted on simulated time (tests/companion/runtime/
+    # test_operator.py); here, real processes at SPEEDUP x real time, a second job on the machine
+    # delays the companion's reading (0.27 s of vehicle time seen at load ~8 against 0.16): a smoke
+    # bound of half a second, five RC periods
+    assert on - t_on <= 0.5, on - t_on
+    assert off - t_off <= 0.5, off - t_off
     pwm_cols = [k for k in rows[0] if k.startswith("pwm_")]
     first = [i for i in range(len(rows)) if t[i] >= on][: int(2.0 / tick_s)]
     pwm = np.array([[1500.0] * len(pwm_cols)] + [[float(rows[i][k]) for k in pwm_cols] for i in first])
