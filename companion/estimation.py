@@ -46,6 +46,11 @@ class EstimatorParams:
     min_position_std_m: float = 0.3
     min_fix_type: int = 3
 
+    @classmethod
+    def from_navigation(cls, navigation) -> "EstimatorParams":
+        """From a controller file's ``navigation:`` section (``config.controller.Navigation``)."""
+        return cls(accel_std_m_s2=navigation.accel_std_m_s2)
+
 
 @dataclass(frozen=True)
 class NavEstimate:

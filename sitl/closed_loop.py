@@ -113,8 +113,8 @@ def run_closed_loop(plant: Vehicle, model_vehicle, controller: Controller, missi
     telemetry = collections.deque(maxlen=link.delay_ticks + 1)
     commands = collections.deque([pipe.neutral()] * (link.delay_ticks + 1), maxlen=link.delay_ticks + 1)
     seen, applied = None, pipe.neutral()
-    sensed = (_Sensed(sensors, seed, EstimatorParams(accel_std_m_s2=controller.navigation.accel_std_m_s2))
-              if sensors is not None else None)
+    sensed = _Sensed(sensors, seed, EstimatorParams.from_navigation(controller.navigation)) \
+        if sensors is not None else None
     ts, xs, ps, sps, diags = [], [], [], [], []
     while vessel.time_s < total - 1e-9 and not pipe.progress.done:
         measured = list(vessel.state)

@@ -84,7 +84,7 @@ class Companion:
         self.safety_params = safety_params or safety.SafetyParams.from_limits(controller.safety)
         self.pipeline = pipeline if pipeline is not None else Pipeline(vehicle, controller, mission)
         # frozen: built once, not on every tick
-        self.estimator_params = EstimatorParams(accel_std_m_s2=controller.navigation.accel_std_m_s2)
+        self.estimator_params = EstimatorParams.from_navigation(controller.navigation)
         self.overrun_periods = overrun_periods or controller.safety.overrun_periods
         self.abort_on_fault = abort_on_fault  # step tests: a fault ends the run instead of waiting to resume
         self.set_override_timeout = set_override_timeout  # PARAM_SET RC_OVERRIDE_TIME 1 if longer, checked

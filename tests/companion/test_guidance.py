@@ -62,3 +62,20 @@ def test_a_hold_here_entered_under_way_holds_where_the_boat_can_stop():
     assert stopping_point(at_rest, 0.2) == pytest.approx((3.0, 4.0), abs=0.002)    # GPS noise moves it ~mm
     assert load_controller("mu_asv_station").guidance.stopping_decel_m_s2 == 0.2
     assert load_controller("otter_surge_heading").guidance.stopping_decel_m_s2 == 0.0
+
+
+def test_the_pipeline_hands_its_controllers_stopping_decel_to_guidance():
+    """The same under-way start through ``Pipeline.tick``: the mu_asv's file (0.2 m/s^2) holds 2.5 m
+    ahead of a boat at 1 m/s north; a file without the setting holds where the step began."""
+    from dataclasses import replace
+
+    from companion.config.controller import Guidance
+    from companion.pipeline import Pipeline
+    m = parse_mission({"name": "m", "steps": [{"duration_s": 60, "hold": "here", "heading_deg": 0}]}, "m")
+    under_way = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 1.0, 0.0), heading_rad=0.0, yaw_rate_rad_s=0.0)
+    cfg = load_controller("mu_asv_station")
+    for decel, ahead_m in ((cfg.guidance.stopping_decel_m_s2, 2.5), (0.0, 0.0)):
+        pipe = Pipeline(load_vehicle("mu_asv"), replace(cfg, guidance=replace(cfg.guidance, stopping_decel_m_s2=decel)), m)
+        sp = pipe.tick(under_way, 100.0, 0.02)[0]
+        assert (sp.hold_north_m, sp.hold_east_m) == pytest.approx((3.0 + ahead_m, 4.0)), decel
+    assert Guidance().stopping_decel_m_s2 == 0.0

@@ -108,25 +108,24 @@ def test_a_strong_current_across_the_bow_turns_it_in_seconds_not_a_minute(monkey
     from sitl import campaign
     from sitl.closed_loop import run_closed_loop
     case = {c.index: c for c in campaign.draw_cases("mu_asv", 106, seed=1)}[105]
-    runs = {}
+    traces = []      # each run's trace, as the campaign's judge saw it
     real_run = run_closed_loop
 
-    def keep(*a, **kw):
-        tr = real_run(*a, **kw)
-        runs["trace"] = tr
-        return tr
+    def kept(*a, **kw):
+        traces.append(real_run(*a, **kw))
+        return traces[-1]
 
-    monkeypatch.setattr(campaign, "run_closed_loop", keep)
+    monkeypatch.setattr(campaign, "run_closed_loop", kept)
     cfg = load_controller("mu_asv_station")
+    figures = {}     # fast angle -> (p95 after 60 s, worst distance) m
     for fast in (cfg.station.weathervane_fast_angle_deg, 0.0):
         monkeypatch.setattr(campaign, "load_controller",
                             lambda name, f=fast: replace(cfg, station=replace(cfg.station, weathervane_fast_angle_deg=f)))
         p95 = campaign.run_case(case)["metrics"]["p95_m"]
-        tr, sp = runs["trace"], runs["trace"].setpoints[0]
-        worst = float(np.max(np.hypot(tr.state[:, 0] - sp.hold_north_m, tr.state[:, 1] - sp.hold_east_m)))
-        runs[fast] = (p95, worst)
-    print("fast turn (p95, worst) m:", {k: v for k, v in runs.items() if k != "trace"})
-    fast_p95, fast_worst = runs[cfg.station.weathervane_fast_angle_deg]
-    slow_p95, slow_worst = runs[0.0]
+        tr, sp = traces[-1], traces[-1].setpoints[0]
+        figures[fast] = (p95, float(np.max(np.hypot(tr.state[:, 0] - sp.hold_north_m, tr.state[:, 1] - sp.hold_east_m))))
+    print("fast turn (p95, worst) m:", figures)
+    fast_p95, fast_worst = figures[cfg.station.weathervane_fast_angle_deg]
+    slow_p95, slow_worst = figures[0.0]
     assert fast_worst < 5.0 and slow_worst > 6.0, (fast_worst, slow_worst)   # measured 4.5, 7.4 m
     assert fast_p95 < 1.0 and slow_p95 > 1.5, (fast_p95, slow_p95)           # measured 0.87, 2.2 m
