@@ -297,7 +297,11 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         for x_n in pending:   # Smith predictor: the speed when this command acts
             uf = uf + dt * ((m.surge_terms(uf, v, r) + x_n) / m.m11 + d_u)
         if g.law == DOB:  # the model on the reference: feed-forward, no feedback of the measurement through it
-            f = m.surge_terms(ref, v, r) / m.m11
+            drag = m.surge_terms(ref, 0.0, 0.0)
+            # the coupling (v r, r^2) at the drive's pace: its wave-frequency part is not the drive's to follow
+            coupling = _filtered("surge_coupling", m.surge_terms(ref, v, r) - drag, g.coupling_filter_s,
+                                 internal, dt, filt)
+            f = (drag + coupling) / m.m11
         x_cmd, ints["surge"], d = rate_smc(uf, ref, f, 1.0 / m.m11, g, ints["surge"], dt, x_d_dot=ref_dot,
                                            limit=_limit(internal, "X"), disturbance=d_u)
         _diag(diag, "surge", d, ref)

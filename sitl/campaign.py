@@ -209,23 +209,44 @@ def judged_step(tr, index: int):
                    diagnostics=[d for d, k in zip(tr.diagnostics, keep) if k])
 
 
+def _slow_thrusters(model: Vehicle) -> list[int]:
+    return [i for i, a in enumerate(model.actuators) if a.kind == "thruster" and a.lag_s > 1.0]
+
+
+def chatter(pwm_us: np.ndarray, model: Vehicle) -> dict:
+    """Issue 10's chatter figures over a stretch of PWM (ticks x actuators): the largest standard
+    deviation of a thruster's PWM (and of a slow drive's, the mu_asv's mains, where there is one),
+    and the largest mean |PWM change| per tick of any actuator.  Recorded, not judged, for the
+    steps: the targets bound the slow drive's std only holding station."""
+    thrusters = [i for i, a in enumerate(model.actuators) if a.kind == "thruster"]
+    out = {"thruster_pwm_std_us": float(np.max(np.std(pwm_us[:, thrusters], axis=0))) if thrusters else 0.0,
+           "pwm_change_us_tick": float(np.max(np.mean(np.abs(np.diff(pwm_us, axis=0)), axis=0)))
+           if len(pwm_us) > 1 else 0.0}
+    if _slow_thrusters(model):
+        out["slow_pwm_std_us"] = float(np.max(np.std(pwm_us[:, _slow_thrusters(model)], axis=0)))
+    return out
+
+
 def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[dict, dict]:
     t = tr.t - tr.t[0]
+    steady = t >= 0.75 * t[-1]   # where the steady values are taken
     if case.task == "speed":
         m = step_metrics(t, moving_mean(tr.state[:, 4], n), 0.0, spec.cruise_m_s, band_pct=5.0)
-        met = {"overshoot_pct": m.overshoot_pct, "settling_s": m.settling_time_s, "steady_pct": m.steady_error_pct}
+        met = {"overshoot_pct": m.overshoot_pct, "settling_s": m.settling_time_s, "steady_pct": m.steady_error_pct,
+               **chatter(tr.pwm[steady], model)}
         return met, {"overshoot": m.overshoot_pct <= 10.0, "settling": m.settling_time_s <= 30.0,
                      "steady": m.steady_error_pct <= 2.0}
     if case.task == "heading":
         h = moving_mean(np.degrees(np.unwrap(tr.state[:, 2])), n)
         m = step_metrics(t, h, 0.0, 30.0, band_abs=2.0)
-        steady = m.steady_error_pct * 30.0 / 100.0
-        met = {"overshoot_pct": m.overshoot_pct, "settling_s": m.settling_time_s, "steady_deg": steady}
-        return met, {"overshoot": m.overshoot_pct <= 10.0, "settling": m.settling_time_s <= 20.0, "steady": steady <= 1.0}
+        steady_deg = m.steady_error_pct * 30.0 / 100.0
+        met = {"overshoot_pct": m.overshoot_pct, "settling_s": m.settling_time_s, "steady_deg": steady_deg,
+               **chatter(tr.pwm[steady], model)}
+        return met, {"overshoot": m.overshoot_pct <= 10.0, "settling": m.settling_time_s <= 20.0,
+                     "steady": steady_deg <= 1.0}
     if case.task == "roll":
-        tail = t >= 0.75 * t[-1]
-        p = float(np.degrees(np.mean(tr.state[tail, 7])))
-        u = float(np.mean(tr.state[tail, 4]))
+        p = float(np.degrees(np.mean(tr.state[steady, 7])))
+        u = float(np.mean(tr.state[steady, 4]))
         met = {"roll_rate_deg_s": p, "surge_m_s": u}
         return met, {"roll_rate": abs(p / 10.0 - 1.0) <= 0.10, "surge": abs(u / spec.cruise_m_s - 1.0) <= 0.03}
     keep = t >= STATION_SETTLE_S
@@ -241,7 +262,7 @@ def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[d
     # recorded beside it.  The position is judged raw: its errors are slow drift, not wave motion
     hm = hold_metrics(x[:, 0] - sp.hold_north_m, x[:, 1] - sp.hold_east_m, moving_mean(herr, n)[keep])
     raw_deg = float(np.percentile(np.degrees(np.abs(herr[keep])), 95))
-    slow = [i for i, a in enumerate(model.actuators) if a.kind == "thruster" and a.lag_s > 1.0]
+    slow = _slow_thrusters(model)
     std = float(np.max(np.std(tr.pwm[keep][:, slow], axis=0))) if slow else 0.0
     met = {"p95_m": hm["p95_distance_m"], "p95_deg": hm["p95_heading_err_deg"], "p95_deg_raw": raw_deg,
            "slow_pwm_std_us": std}
@@ -329,17 +350,27 @@ def summary(records: list[dict]) -> dict:
         for k, ok in r.get("checks", {"diverged": False}).items():
             if not ok:
                 t["failed_checks"][k] = t["failed_checks"].get(k, 0) + 1
+        met = r.get("metrics", {})
+        std = met.get("slow_pwm_std_us", met.get("thruster_pwm_std_us"))   # a slow drive's, where there is one
+        if std is not None:
+            t.setdefault("_pwm_std", []).append(std)
     for s in out.values():
         s["pass_rate"] = s["passed"] / s["cases"]
+        for t in s["by_task"].values():   # chatter: the median case's PWM std at steady state
+            stds = t.pop("_pwm_std", [])
+            t["median_pwm_std_us"] = float(np.median(stds)) if stds else None
     return out
 
 
 def text_summary(summ: dict, wall_s: float) -> str:
-    lines = [f"{'vehicle':<12}{'task':<9}{'cases':>6}{'passed':>8}{'rate':>7}  failed checks"]
+    lines = [f"{'vehicle':<12}{'task':<9}{'cases':>6}{'passed':>8}{'rate':>7}{'PWM std':>9}  failed checks"]
     for v, s in summ.items():
         for task, t in s["by_task"].items():
             fails = ", ".join(f"{k} {n}" for k, n in sorted(t["failed_checks"].items())) or "-"
-            lines.append(f"{v:<12}{task:<9}{t['cases']:>6}{t['passed']:>8}{100 * t['passed'] / t['cases']:>6.0f}%  {fails}")
+            std = t.get("median_pwm_std_us")
+            std_text = f"{std:>6.0f} us" if std is not None else f"{'-':>9}"
+            lines.append(f"{v:<12}{task:<9}{t['cases']:>6}{t['passed']:>8}{100 * t['passed'] / t['cases']:>6.0f}%"
+                         f"{std_text}  {fails}")
         lines.append(f"{v:<12}{'all':<9}{s['cases']:>6}{s['passed']:>8}{100 * s['pass_rate']:>6.0f}%"
                      f"  {'meets' if s['pass_rate'] >= 0.95 else 'BELOW'} the 95 % goal")
     lines.append(f"wall time {wall_s:.0f} s")

@@ -74,6 +74,12 @@ class SmcGains(LoopMeasurement):
                                  doc="dob: the loop's delay (telemetry + command, the link's round trip): the "
                                      "loop acts on its state predicted this far ahead by the model and the inputs "
                                      "already sent (a Smith predictor; physical vehicle files); 0 = none")
+    coupling_filter_s: float = number(0.0, 60.0, default=0.0,
+                                      doc="dob, surge: first-order low-pass on the feed-forward of the hull's "
+                                          "coupling (the sway-yaw Coriolis force (m + X_vr) v r and X_rr r^2) "
+                                          "before it is cancelled (0 = none): in waves v and r swing at the "
+                                          "encounter frequency, which a slow drive cannot follow and its "
+                                          "overdrive turns into end-to-end PWM swings; match it to the drive")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -17,6 +17,14 @@ source: >
   velocity, lagging the turning, read the mean surge 2 % high (campaign case 139: 0.996 against
   0.975 m/s), so the boat ran slow and left the 5 % band on wave groups.  Campaign speed steps
   43 -> 52 of 66 (seed 2: 41 -> 44); the 1 s filter above averages the 5 Hz fixes' noise.
+  coupling_filter_s 2.0 (the drive's response): the loop's feed-forward of the Coriolis force
+  (m + X_vr) v r and X_rr r^2, low-passed before it is cancelled.  In quartering seas the hull
+  yaws +-20 deg at the encounter period with +-0.4 m/s of sway; that force (tens of N at twice
+  the wave frequency), overdriven x6.8 towards the 2 s drive, swung the mains end to end under
+  way (case 143: std 232 us, case 46: 114 us).  Campaign steps (seed 1), mains std at steady
+  state: median 49 -> 24 us (heading), 56 -> 28 us (speed), p90 154 -> 58 / 167 -> 65 us, cases
+  over 60 us 28 -> 7 / 33 -> 8; speed steps passed 53 -> 56 of 67, heading 53 of 66 as before.
+  A steady turn's force still reaches the drive (after 2 s).
   Position (along and across the hull): the loop s^2 (2 s + 1)(1 s + 1) + k_v s + k_p with the
   2 s drive and a 1 s velocity (wave) filter, k_v = S11/S12 = 0.17 /s and k_p = 1/S12 = 0.012 /s^2
   (S12 = 83, S11 = 14): roots zeta >= 0.61, slowest 0.12 /s; of the sets near the best-damped
@@ -96,7 +104,7 @@ source: >
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
-surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0}
+surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0, coupling_filter_s: 2.0}
 yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 1.6, observer_filter_s: 0.05, prediction_s: 0.16}
 heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 20}
 station:

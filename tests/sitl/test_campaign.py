@@ -3,6 +3,7 @@ same records whatever the number of workers, strict JSON and the pass-rate plot.
 import math
 import json
 
+import numpy as np
 import pytest
 
 from companion.config.vehicle import load_vehicle
@@ -48,6 +49,11 @@ def test_same_records_on_one_or_two_workers_and_strict_json(tmp_path, capsys):
     assert json.dumps(one, default=float) == json.dumps(two, default=float)
     s = summary(one)
     assert s["otter"]["cases"] == 4 and 0.0 <= s["otter"]["pass_rate"] <= 1.0
+    # chatter: each step's record and the summary carry the thrusters' PWM std at steady state
+    stds = sorted(r["metrics"]["thruster_pwm_std_us"] for r in one if r["case"]["task"] == "speed")
+    assert stds and all(0.0 < x < 400.0 for x in stds) and all("pwm_change_us_tick" in r["metrics"] for r in one)
+    assert s["otter"]["by_task"]["speed"]["median_pwm_std_us"] == pytest.approx(float(np.median(stds)))
+    assert "slow_pwm_std_us" not in one[0]["metrics"]   # the otter has no slow drive
     assert main(["evaluate", "--campaign", "2", "--vehicles", "otter", "--json", "--out", str(tmp_path)]) == 0
     doc = json.loads(capsys.readouterr().out)       # strict: no Infinity or NaN
     assert doc["summary"]["otter"]["cases"] == 2 and len(doc["records"]) == 2
@@ -87,7 +93,6 @@ def test_station_heading_is_judged_on_its_mean_over_two_wave_periods_and_the_raw
     steps, the hold's heading is judged on its moving mean (the raw p95 recorded beside it), the
     position raw.  A synthetic hold: on the point, the heading swinging +-6 deg at Tp 3.2 s."""
     from dataclasses import replace
-    import numpy as np
     from companion.guidance import Setpoint
     from sitl.closed_loop import Trace
     case = replace(next(c for c in draw_cases("mu_asv", 3) if c.task == "station"), wind_from_deg=0.0)
@@ -179,3 +184,27 @@ def test_the_mu_asv_speed_steps_in_the_campaign():
     boat ran slow and left the 5 % band.  17 of the first 20 speed cases of seed 1 pass (14 on the
     filtered surge; of 66: 52 against 43, seed 2 44 against 41)."""
     assert _passed("mu_asv", "speed", 20) >= 17
+
+
+def test_the_mu_asv_mains_do_not_answer_the_waves_coriolis_force_under_way(monkeypatch):
+    """Case 46 (speed step, Hs 0.14 m on the quarter): the hull yaws +-20 deg at the wave period
+    with +-0.4 m/s of sway, and the surge loop's feed-forward of (m + X_vr) v r, overdriven x6.8 to
+    the 2 s drive, swung the mains over +-114 us (std at steady state).  Filtered at the drive's 2 s
+    (``surge.coupling_filter_s``) the mains' std is 20 us, the step's figures as before (of the
+    campaign's 133 steps: mains std median 49 -> 24 us (heading), 56 -> 28 us (speed), cases over
+    60 us 61 -> 15, speed steps passed 53 -> 56)."""
+    from dataclasses import replace
+
+    case = draw_cases("mu_asv", 47, seed=1)[46]
+    assert case.task == "speed"
+    shipped = run_case(case)["metrics"]
+    original = campaign.load_controller
+
+    def unfiltered(name):
+        cfg = original(name)
+        return replace(cfg, surge=replace(cfg.surge, coupling_filter_s=0.0))
+
+    monkeypatch.setattr(campaign, "load_controller", unfiltered)
+    before = run_case(case)["metrics"]
+    assert shipped["slow_pwm_std_us"] < 30.0 and before["slow_pwm_std_us"] > 90.0, (shipped, before)
+    assert abs(shipped["steady_pct"] - before["steady_pct"]) < 0.6, (shipped, before)
