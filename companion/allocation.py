@@ -76,6 +76,15 @@ class AllocationResult(NamedTuple):   # one per tick: a named tuple, not a froze
     applied: dict[str, float]           # per loop input: what the actuators deliver by the model (observers)
 
 
+class ActuatorState(NamedTuple):
+    """What the allocator carries from tick to tick, per actuator."""
+    thrust: tuple[float, ...]   # the modelled output after its lag (thrust N, fin moment N m; 0 for rudders)
+    demand: tuple[float, ...]   # the command low-passed over dead_zone_demand_s (0 when that is off)
+
+
+# a command under the dead zone is given when its low-pass is past this share of the zone, with its sign
+DEMAND_SHARE = 0.5
+
 SURGE_ONLY = np.array([1.0, 0.0, 0.0, 0.0])   # weights on (X, Y, N, K): the slow thrusters serve surge alone
 
 
@@ -104,7 +113,7 @@ class ForceAllocator:
 
     def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
                  dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0, fast_response_time_s: float = 0.0,
-                 steering_priority: float = 0.5, fin_response_time_s: float = 0.0):
+                 steering_priority: float = 0.5, fin_response_time_s: float = 0.0, dead_zone_demand_s: float = 0.0):
         self.vehicle = vehicle
         self.steering_priority = steering_priority
         self.rudder_min_speed_m_s = rudder_min_speed_m_s
@@ -140,6 +149,11 @@ class ForceAllocator:
         # below this the thruster stays neutral (0 for rudders and fins, which have no dead band)
         self.dead_zone = np.array([dead_zone * min(h, -l) if k == "thruster" else 0.0
                                    for k, l, h in zip(self.kinds, lo, hi)])
+        # ... unless the command's low-pass over dead_zone_demand_s (its persistent part: noise
+        # averages out) is past half the zone with the command's sign: a steady small need (a light
+        # wind's yaw moment, a calm lake's drift) is given, not left to grow to the zone's edge and
+        # pulse across it (on the mu_asv's bow: 13-23 starts a second in 2 m/s across the bow)
+        self.dead_zone_demand_s = dead_zone_demand_s
         self.slow = self.lags > response_time_s
         # the fast thrusters' lead: their lag shortened to fast_response_time_s (0: left as it is);
         # the roll fins' to fin_response_time_s (apart: leading a propeller as hard as the fins
@@ -167,8 +181,9 @@ class ForceAllocator:
         self._decay: dict = {}
         self._weight_cache: dict = {}
 
-    def initial_state(self) -> tuple[float, ...]:
-        return (0.0,) * len(self.kinds)
+    def initial_state(self) -> ActuatorState:
+        zeros = (0.0,) * len(self.kinds)
+        return ActuatorState(zeros, zeros)
 
     def _b(self, surge_m_s: float) -> np.ndarray:
         b = self.b_static.copy()
@@ -251,7 +266,7 @@ class ForceAllocator:
         return decay
 
     def allocate(self, tau: tuple[float, float, float, float], dofs: tuple[str, ...], surge_m_s: float,
-                 thrust_state: tuple[float, ...], dt: float) -> tuple[AllocationResult, tuple[float, ...]]:
+                 state: ActuatorState, dt: float) -> tuple[AllocationResult, ActuatorState]:
         tau = (float(tau[0]), float(tau[1]), float(tau[2]), float(tau[3]))
         static = self.static_geometry   # the solution matrices are cached only while the geometry is fixed
         if static:
@@ -262,7 +277,7 @@ class ForceAllocator:
             b = self._b(rudder_u)
             b_rows = tuple(tuple(row) for row in b.tolist())
         w = self._weights(dofs)
-        lo, hi, ts = self._lo, self._hi, thrust_state
+        lo, hi, ts = self._lo, self._hi, state.thrust
         slow, fast = self._slow_idx, self._fast_idx
         decay = self._decays(dt)
         if not slow:
@@ -297,22 +312,25 @@ class ForceAllocator:
                 # what the fast ones would give once the slow ones have arrived
                 for i, x in zip(fast, self._solve(fast, b, b_rows, w, rest, key)):
                     u_all[i] = x
-        lead, dead_zone, to_pwm = self._lead, self._dead_zone, self._to_pwm
-        new_state, pwm = [], []
+        lead, dead_zone, to_pwm, demand = self._lead, self._dead_zone, self._to_pwm, state.demand
+        follow = dt / (self.dead_zone_demand_s + dt) if self.dead_zone_demand_s > 0.0 else 0.0
+        new_state, new_demand, pwm = [], [], []
         for i, s in enumerate(ts):
             u = u_cmd[i]
             if self._has_lead:
                 u = _clip(s + (u - s) * lead[i], lo[i], hi[i])
-            if abs(u) < dead_zone[i]:
+            f = demand[i] + (u - demand[i]) * follow
+            if abs(u) < dead_zone[i] and not (follow > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i] and u * f > 0.0):
                 u = 0.0
             u_cmd[i] = u
             new_state.append(s + (u - s) * decay[i])
+            new_demand.append(f)
             pwm.append(to_pwm[i](u))
-        new_state = tuple(new_state)
+        new_state = ActuatorState(tuple(new_state), tuple(new_demand))
         achieved, limits = [], {}
         for d, t, row in zip(DOFS, tau, b_rows):
             given_now = given_later = 0.0   # per DOF: what the modelled actuators give now, and once they arrive
-            for bi, x, x_all in zip(row, new_state, u_all):
+            for bi, x, x_all in zip(row, new_state.thrust, u_all):
                 given_now += bi * x
                 given_later += bi * x_all
             achieved.append(given_now)

@@ -155,7 +155,8 @@ class Pipeline:
                                             controller.station.rudder_min_speed_m_s,
                                             controller.station.fast_response_time_s,
                                             controller.station.steering_priority,
-                                            controller.station.fin_response_time_s)
+                                            controller.station.fin_response_time_s,
+                                            controller.station.thruster_dead_zone_demand_s)
         self.guide = None   # set-points from the ground station (runtime.operator's PlanGuide) when active
         self.reset()
 
@@ -171,8 +172,8 @@ class Pipeline:
             return self.allocator.allocate(gains).pwm_us
         a = self.allocator.authority(nav.surge_m_s)
         tau = (cmd.surge * a[0], cmd.lateral * a[1], cmd.yaw * a[2], cmd.roll * a[3])
-        res, self.thrust_state = self.allocator.allocate(tau, ("X", "Y", "N", "K"), nav.surge_m_s,
-                                                         self.thrust_state, dt)
+        res, self.actuator_state = self.allocator.allocate(tau, ("X", "Y", "N", "K"), nav.surge_m_s,
+                                                         self.actuator_state, dt)
         return res.pwm_us
 
     def turn_into_weather(self, step_index: int, heading_rad: float) -> None:
@@ -190,7 +191,7 @@ class Pipeline:
         self.heading_override: tuple[int, float] | None = None   # (step index, heading): monitor's into_wind
         self.progress = MissionProgress()
         self.internal = ControlInternal()
-        self.thrust_state = self.allocator.initial_state() if isinstance(self.allocator, ForceAllocator) else None
+        self.actuator_state = self.allocator.initial_state() if isinstance(self.allocator, ForceAllocator) else None
 
     def tick(self, nav: NavEstimate, now_s: float, dt: float):
         """One tick: returns (set-point, PWM per actuator, diagnostics for the log)."""
@@ -208,12 +209,12 @@ class Pipeline:
                 self.heading_override = None
         cmd, self.internal, diag = control(self.cfg.profile, self.model, self.cfg, nav, sp, self.internal, dt)
         if cmd.kind is CommandKind.NEUTRAL:
-            if self.thrust_state is not None:
-                _, self.thrust_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"), nav.surge_m_s,
-                                                               self.thrust_state, dt)
+            if self.actuator_state is not None:
+                _, self.actuator_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"), nav.surge_m_s,
+                                                               self.actuator_state, dt)
             return sp, self.allocator.neutral(), diag
         if cmd.kind is CommandKind.FORCE:
-            res, self.thrust_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.thrust_state, dt)
+            res, self.actuator_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.actuator_state, dt)
         else:
             res = self.allocator.allocate(cmd.gains)
         self.internal = evolve(self.internal, limits=res.limits, applied=res.applied)

@@ -139,6 +139,12 @@ class StationKeeping:
                                        doc="thrust commands below this share of a thruster's maximum stay neutral: "
                                            "a small command would jump the dead band on every sign change of "
                                            "the sensor noise and dither the thruster")
+    thruster_dead_zone_demand_s: float = number(0.0, 10.0, default=0.0,
+                                                doc="a command under thruster_dead_zone is still given when its "
+                                                    "low-pass over this time is past half the zone with its "
+                                                    "sign: the zone drops the noise, not a steady small need "
+                                                    "(left to build up to the zone's edge, that pulses the "
+                                                    "thruster on and off); 0 = every command under it dropped")
     weathervane_time_constant_s: float = number(0.0, 600.0, default=0.0,
                                                 doc="station keeping with the bow along the force the position "
                                                     "loops need (low-passed over this); 0 = hold the step's heading")

@@ -104,6 +104,17 @@ source: >
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
+  thruster_dead_zone_demand_s 0.3: but a steady need under the zone was dropped too.  Under way
+  in calm water on the real firmware (an attitude without noise) the heading rested up to the
+  zone's width off, 2.2 deg (README's comparison table: "heading 0, 2.21 deg / never"), and a
+  light wind's moment (2 m/s on the beam) pulsed the bow across the zone's edge 13 times a
+  second.  A command under the zone is now given when its 0.3 s low-pass is past half the zone
+  with its sign (the noise averages out of it): 1.8 starts a second, heading p95 0.68 -> 0.22
+  deg there; calm water without noise, the demo's steps' steady error 0.43-0.60 -> 0.29-0.37
+  deg.  The demo's sea as before (hold p95 0.33 / 0.15 m, seeds 1 / 2), campaign heading steps
+  53 of 66 as before.  Deciding on the low-pass for every command (not only those under the
+  zone) cut the bow's starts in waves 6.8 -> 2.5 a second but lost the campaign 8 heading steps:
+  the low-pass lags the wave-frequency yaw the bow answers.
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0, coupling_filter_s: 2.0}
 yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 1.6, observer_filter_s: 0.05, prediction_s: 0.16}
 heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 20}
@@ -119,6 +130,7 @@ station:
   weathervane_fast_angle_deg: 60.0
   weathervane_reference_force_n: 5.0
   thruster_dead_zone: 0.02
+  thruster_dead_zone_demand_s: 0.3
   lateral_weight: 0.05
 navigation: {accel_std_m_s2: 0.2}
 guidance: {stopping_decel_m_s2: 0.2}

@@ -57,7 +57,7 @@ def test_mu_asv_slow_mains_serve_surge_and_the_bow_yaws():
     state = alloc.initial_state()
     for _ in range(2000):  # 40 s: the modelled main thrust settles
         res, state = alloc.allocate((10.0, 0.0, 3.0, 0.0), ("X", "N"), 0.0, state, 0.02)
-    port, stbd, bow = state
+    port, stbd, bow = state.thrust
     assert port == pytest.approx(stbd, abs=1e-6)          # no slow differential
     assert port + stbd == pytest.approx(10.0, rel=1e-3)
     assert 0.85 * bow == pytest.approx(3.0, rel=1e-3)
@@ -113,3 +113,33 @@ def test_pattern_allocators_float_offsets_are_its_array_offsets_bit_for_bit():
         ours = np.array(alloc._offsets(gains))
         ref = np.array([float(o) for o in alloc.offsets_us(gains)])
         assert np.array_equal(ours, ref, equal_nan=True) and np.array_equal(np.signbit(ours), np.signbit(ref))
+
+
+def _bow_outputs(demand_s: float, yaw_moments_n_m) -> list[float]:
+    """The mu_asv's bow thrust over a sequence of yaw-moment commands (2 % dead zone, no lead)."""
+    alloc = ForceAllocator(load_vehicle("mu_asv"), response_time_s=2.0, sway_weight=0.05, dead_zone=0.02,
+                           dead_zone_demand_s=demand_s)
+    state, out = alloc.initial_state(), []
+    for n_n_m in yaw_moments_n_m:
+        res, state = alloc.allocate((0.0, 0.0, n_n_m, 0.0), ("X", "N"), 0.0, state, 0.02)
+        out.append(res.outputs[2])
+    return out
+
+
+def test_a_steady_small_need_under_the_dead_zone_is_given_and_the_noise_is_not():
+    bow = ForceAllocator(load_vehicle("mu_asv"), dead_zone=0.02)
+    zone_n = float(bow.dead_zone[2])              # 2 % of the bow T200's weaker (reverse) thrust
+    steady = [0.6 * zone_n * 0.85] * 100          # 0.6 of the zone, as a yaw moment (the bow's arm 0.85 m)
+    # without the demand filter the need is dropped for as long as it lasts: the loop must let its
+    # error grow until the command passes the zone's edge, and then pulses across it
+    assert max(abs(x) for x in _bow_outputs(0.0, steady)) == 0.0
+    given = _bow_outputs(0.3, steady)
+    assert given[-1] == pytest.approx(0.6 * zone_n, rel=1e-3)   # its low-pass is past half the zone
+    # from 0.3 ln(6) = 0.54 s on (27 ticks): the low-pass of 0.6 passes 0.5
+    assert given[0] == 0.0 and given[26] == 0.0 and all(x > 0.0 for x in given[27:])
+    # noise of the same size about zero (the sign changing every tick) stays dropped
+    noise = [0.6 * zone_n * 0.85 * (-1) ** k for k in range(100)]
+    assert max(abs(x) for x in _bow_outputs(0.3, noise)) == 0.0
+    # a command past the zone is given at once, with or without the filter
+    big = [3.0 * zone_n * 0.85] * 3
+    assert _bow_outputs(0.3, big)[0] == pytest.approx(_bow_outputs(0.0, big)[0]) == pytest.approx(3.0 * zone_n, rel=1e-3)
