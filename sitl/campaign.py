@@ -39,7 +39,7 @@ from companion.config.mission import parse_mission
 from companion.config.vehicle import Vehicle, load_vehicle
 from companion.frames import GRAVITY_M_S2
 from companion.metrics import hold_metrics, step_metrics
-from companion.thruster_data import T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V
+from companion.thruster_data import PWM_MAX_US, PWM_MIN_US, T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V
 from sitl.closed_loop import LinkImpairment, SensorNoise, run_closed_loop
 from sitl.environment import EnvironmentConfig
 
@@ -227,7 +227,26 @@ def chatter(pwm_us: np.ndarray, model: Vehicle) -> dict:
     return out
 
 
+SATURATED_SHARE = 0.05   # a failed case "at the limit": an actuator at its end stop this share of the step
+
+
+def saturated_share(pwm_us: np.ndarray) -> float:
+    """The share of ticks with some actuator at its PWM end stop (1100 / 1900 us), taken where the
+    boat should hold (a step's last quarter, the hold's judged minute; not a speed step's full-
+    throttle start): a case that fails there with its actuators at the stops lacked the authority
+    (the record says so, as issue 10 asks, rather than the band being widened)."""
+    at_stop = (pwm_us <= PWM_MIN_US + 0.5) | (pwm_us >= PWM_MAX_US - 0.5)
+    return float(np.mean(np.any(at_stop, axis=1))) if len(pwm_us) else 0.0
+
+
 def _judge(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[dict, dict]:
+    met, checks = _judge_task(case, spec, tr, n, model)
+    t = tr.t - tr.t[0]
+    holding = t >= (STATION_SETTLE_S if case.task == "station" else 0.75 * t[-1])
+    return {**met, "saturated_share": saturated_share(tr.pwm[holding])}, checks
+
+
+def _judge_task(case: Case, spec: VehicleSpec, tr, n: int, model: Vehicle) -> tuple[dict, dict]:
     t = tr.t - tr.t[0]
     steady = t >= 0.75 * t[-1]   # where the steady values are taken
     if case.task == "speed":
@@ -344,13 +363,15 @@ def summary(records: list[dict]) -> dict:
         s = out.setdefault(c["vehicle"], {"cases": 0, "passed": 0, "by_task": {}})
         s["cases"] += 1
         s["passed"] += r["passed"]
-        t = s["by_task"].setdefault(c["task"], {"cases": 0, "passed": 0, "failed_checks": {}})
+        t = s["by_task"].setdefault(c["task"], {"cases": 0, "passed": 0, "failed_checks": {}, "failed_saturated": 0})
         t["cases"] += 1
         t["passed"] += r["passed"]
         for k, ok in r.get("checks", {"diverged": False}).items():
             if not ok:
                 t["failed_checks"][k] = t["failed_checks"].get(k, 0) + 1
         met = r.get("metrics", {})
+        if not r["passed"] and met.get("saturated_share", 0.0) >= SATURATED_SHARE:
+            t["failed_saturated"] += 1
         std = met.get("slow_pwm_std_us", met.get("thruster_pwm_std_us"))   # a slow drive's, where there is one
         if std is not None:
             t.setdefault("_pwm_std", []).append(std)
@@ -367,6 +388,8 @@ def text_summary(summ: dict, wall_s: float) -> str:
     for v, s in summ.items():
         for task, t in s["by_task"].items():
             fails = ", ".join(f"{k} {n}" for k, n in sorted(t["failed_checks"].items())) or "-"
+            if t["failed_saturated"]:
+                fails += f" ({t['failed_saturated']} of the failed at an actuator's end stop)"
             std = t.get("median_pwm_std_us")
             std_text = f"{std:>6.0f} us" if std is not None else f"{'-':>9}"
             lines.append(f"{v:<12}{task:<9}{t['cases']:>6}{t['passed']:>8}{100 * t['passed'] / t['cases']:>6.0f}%"

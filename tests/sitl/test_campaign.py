@@ -208,3 +208,20 @@ def test_the_mu_asv_mains_do_not_answer_the_waves_coriolis_force_under_way(monke
     before = run_case(case)["metrics"]
     assert shipped["slow_pwm_std_us"] < 30.0 and before["slow_pwm_std_us"] > 90.0, (shipped, before)
     assert abs(shipped["steady_pct"] - before["steady_pct"]) < 0.6, (shipped, before)
+
+
+def test_a_failure_with_the_actuators_at_their_end_stops_is_counted_as_such():
+    from sitl.campaign import saturated_share, text_summary
+    pwm = np.full((100, 3), 1500.0)
+    pwm[:10, 2] = 1900.0           # the bow at full one way for 10 ticks
+    pwm[10:15, 0] = 1100.0         # a main full astern for 5 more
+    pwm[15:20, 1] = 1899.0         # short of the stop: not counted
+    assert saturated_share(pwm) == pytest.approx(0.15)
+
+    def rec(passed, share):
+        return {"case": {"vehicle": "mu_asv", "task": "heading"}, "passed": passed,
+                "checks": {"settling": passed}, "metrics": {"saturated_share": share, "thruster_pwm_std_us": 80.0}}
+
+    s = summary([rec(False, 0.09), rec(False, 0.01), rec(True, 0.2)])
+    assert s["mu_asv"]["by_task"]["heading"]["failed_saturated"] == 1    # failed, and at the stops >= 5 %
+    assert "settling 2 (1 of the failed at an actuator's end stop)" in text_summary(s, 1.0)
