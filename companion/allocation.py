@@ -320,8 +320,8 @@ class ForceAllocator:
             if self._has_lead:
                 u = _clip(s + (u - s) * lead[i], lo[i], hi[i])
             f = demand[i] + (u - demand[i]) * follow
-            if abs(u) < dead_zone[i] and not (follow > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i] and u * f > 0.0):
-                u = 0.0
+            if abs(u) < dead_zone[i] and not (follow > 0.0 and u * f > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i]):
+                u = 0.0   # under the zone: dropped, unless its low-pass (the steady need) is past half of it
             u_cmd[i] = u
             new_state.append(s + (u - s) * decay[i])
             new_demand.append(f)

@@ -173,7 +173,7 @@ class Pipeline:
         a = self.allocator.authority(nav.surge_m_s)
         tau = (cmd.surge * a[0], cmd.lateral * a[1], cmd.yaw * a[2], cmd.roll * a[3])
         res, self.actuator_state = self.allocator.allocate(tau, ("X", "Y", "N", "K"), nav.surge_m_s,
-                                                         self.actuator_state, dt)
+                                                           self.actuator_state, dt)
         return res.pwm_us
 
     def turn_into_weather(self, step_index: int, heading_rad: float) -> None:
@@ -210,11 +210,12 @@ class Pipeline:
         cmd, self.internal, diag = control(self.cfg.profile, self.model, self.cfg, nav, sp, self.internal, dt)
         if cmd.kind is CommandKind.NEUTRAL:
             if self.actuator_state is not None:
-                _, self.actuator_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"), nav.surge_m_s,
-                                                               self.actuator_state, dt)
+                _, self.actuator_state = self.allocator.allocate((0, 0, 0, 0), ("X", "Y", "N", "K"),
+                                                                 nav.surge_m_s, self.actuator_state, dt)
             return sp, self.allocator.neutral(), diag
         if cmd.kind is CommandKind.FORCE:
-            res, self.actuator_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.actuator_state, dt)
+            res, self.actuator_state = self.allocator.allocate(cmd.tau, cmd.dofs, nav.surge_m_s, self.actuator_state,
+                                                               dt)
         else:
             res = self.allocator.allocate(cmd.gains)
         self.internal = evolve(self.internal, limits=res.limits, applied=res.applied)

@@ -293,7 +293,11 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         surge_ref = ref
         pending, seen_x = _in_flight("surge", g, a_x, internal, dt, flight)
         f = m.surge_terms(uf, v, r) / m.m11
-        d_u = _disturbance("surge", g, uf, f + seen_x / m.m11, internal, dt, obs)
+        # the input through the measurement's own filter: unfiltered, the model's answer to a change of
+        # thrust leads the filtered speed by the filter's time, and the observer reads the lead as a
+        # disturbance (the mains' changes in waves: campaign speed steps 56 -> 58 of 67 with it)
+        s_in = _filtered("surge_input", seen_x, g.measurement_filter_s, internal, dt, filt)
+        d_u = _disturbance("surge", g, uf, f + s_in / m.m11, internal, dt, obs)
         for x_n in pending:   # Smith predictor: the speed when this command acts
             uf = uf + dt * ((m.surge_terms(uf, v, r) + x_n) / m.m11 + d_u)
         if g.law == DOB:  # the model on the reference: feed-forward, no feedback of the measurement through it

@@ -222,12 +222,13 @@ def chatter(pwm_us: np.ndarray, model: Vehicle) -> dict:
     out = {"thruster_pwm_std_us": float(np.max(np.std(pwm_us[:, thrusters], axis=0))) if thrusters else 0.0,
            "pwm_change_us_tick": float(np.max(np.mean(np.abs(np.diff(pwm_us, axis=0)), axis=0)))
            if len(pwm_us) > 1 else 0.0}
-    if _slow_thrusters(model):
-        out["slow_pwm_std_us"] = float(np.max(np.std(pwm_us[:, _slow_thrusters(model)], axis=0)))
+    slow = _slow_thrusters(model)
+    if slow:
+        out["slow_pwm_std_us"] = float(np.max(np.std(pwm_us[:, slow], axis=0)))
     return out
 
 
-SATURATED_SHARE = 0.05   # a failed case "at the limit": an actuator at its end stop this share of the step
+SATURATED_SHARE = 0.05   # a failed case "at the limit": an actuator at its end stop this share of the holding part
 
 
 def saturated_share(pwm_us: np.ndarray) -> float:

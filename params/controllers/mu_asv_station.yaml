@@ -24,7 +24,11 @@ source: >
   way (case 143: std 232 us, case 46: 114 us).  Campaign steps (seed 1), mains std at steady
   state: median 49 -> 24 us (heading), 56 -> 28 us (speed), p90 154 -> 58 / 167 -> 65 us, cases
   over 60 us 28 -> 7 / 33 -> 8; speed steps passed 53 -> 56 of 67, heading 53 of 66 as before.
-  A steady turn's force still reaches the drive (after 2 s).
+  A steady turn's force still reaches the drive (after 2 s).  The surge observer takes the
+  thrust through the same 1 s filter as the speed it compares it with (a change of thrust read
+  as a disturbance for the filter's time before: 3.2 N on a 0.3 -> 1 m/s step on a hull that is
+  its model, now 0.23 N): speed steps 56 -> 58 of 67.  The same on the position loops' observers
+  cost the lossy link's heading (seed 3: 2.35 -> 2.41 deg) for no position gained: not used.
   Position (along and across the hull): the loop s^2 (2 s + 1)(1 s + 1) + k_v s + k_p with the
   2 s drive and a 1 s velocity (wave) filter, k_v = S11/S12 = 0.17 /s and k_p = 1/S12 = 0.012 /s^2
   (S12 = 83, S11 = 14): roots zeta >= 0.61, slowest 0.12 /s; of the sets near the best-damped
@@ -114,7 +118,10 @@ source: >
   deg.  The demo's sea as before (hold p95 0.33 / 0.15 m, seeds 1 / 2), campaign heading steps
   53 of 66 as before.  Deciding on the low-pass for every command (not only those under the
   zone) cut the bow's starts in waves 6.8 -> 2.5 a second but lost the campaign 8 heading steps:
-  the low-pass lags the wave-frequency yaw the bow answers.
+  the low-pass lags the wave-frequency yaw the bow answers.  Its cost: over 160 ms each way with
+  20 % loss the small commands it gives are noisy, heading p95 0.66 / 1.81 / 0.96 -> 1.94 / 1.67 /
+  2.35 deg (seeds 1-3; 1.0 s: 1.28 / 1.63 / 2.16; 2.0 s: 0.81 / 2.07 / 1.22; three quarters of
+  the zone instead of half: 1.17 / 1.78 / 2.13, but the light wind's p95 0.43 deg).
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0, coupling_filter_s: 2.0}
 yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 1.6, observer_filter_s: 0.05, prediction_s: 0.16}
 heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 20}

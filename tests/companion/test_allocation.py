@@ -142,4 +142,5 @@ def test_a_steady_small_need_under_the_dead_zone_is_given_and_the_noise_is_not()
     assert max(abs(x) for x in _bow_outputs(0.3, noise)) == 0.0
     # a command past the zone is given at once, with or without the filter
     big = [3.0 * zone_n * 0.85] * 3
-    assert _bow_outputs(0.3, big)[0] == pytest.approx(_bow_outputs(0.0, big)[0]) == pytest.approx(3.0 * zone_n, rel=1e-3)
+    at_once = _bow_outputs(0.3, big)[0]
+    assert at_once == pytest.approx(_bow_outputs(0.0, big)[0]) and at_once == pytest.approx(3.0 * zone_n, rel=1e-3)

@@ -1,9 +1,10 @@
 """The disturbance observer and the dob law on a first-order plant, on simulated time."""
 import math
+from dataclasses import replace
 
 import pytest
 
-from companion.config.controller import SmcGains
+from companion.config.controller import SmcGains, load_controller
 from companion.control.disturbance import observe
 from companion.control.smc import rate_smc
 
@@ -74,3 +75,28 @@ def test_the_estimates_filter_takes_the_tick_rate_noise_out_and_keeps_the_distur
     change = lambda e: float(abs(e[1:] - e[:-1])[-1000:].mean())   # noqa: E731
     assert change(smooth) < 0.4 * change(raw), (change(smooth), change(raw))
     assert _estimates(0.05, 0.0)[-1] == pytest.approx(0.3, rel=1e-3)   # no noise: no lag left at the end
+
+
+def test_the_surge_observer_sees_no_disturbance_on_a_hull_that_is_its_model():
+    """The observer compares the filtered speed (measurement_filter_s, the wave filter) with the
+    model driven by the thrust applied: the thrust through the same filter, or a change of thrust
+    reads as a disturbance for the filter's time (the mu_asv's 1 s: 3.2 N on a 0.3 -> 1 m/s step,
+    now 0.23 N; on the campaign's speed steps 56 -> 58 of 67 passed)."""
+    from companion.config.vehicle import load_vehicle
+    from companion.estimation import NavEstimate
+    from companion.guidance import Setpoint
+    from companion.profiles import ControlInternal, control
+    from companion.vehicle_model import PhysicalModel
+    cfg = load_controller("mu_asv_station")
+    assert cfg.surge.measurement_filter_s == 1.0
+    model = PhysicalModel.from_vehicle(load_vehicle("mu_asv"))
+    internal, u, seen, dt = ControlInternal(), 0.0, [], 0.02
+    for k in range(2000):   # 40 s: 0.3 m/s, then 1 m/s from 5 s
+        sp = Setpoint(step_index=0, neutral=False, surge_m_s=1.0 if k * dt >= 5.0 else 0.3)
+        cmd, internal, diag = control(cfg.profile, model, cfg, NavEstimate(x=(0.0, 0.0, u, 0.0), fix_surge_m_s=u),
+                                      sp, internal, dt)
+        internal = replace(internal, applied={"X": cmd.tau[0]})   # the thrust there at once, on the model's hull
+        u += dt * (model.surge_terms(u, 0.0, 0.0) + cmd.tau[0]) / model.m11
+        seen.append(abs(diag["surge_d"]) * model.m11)
+    assert max(seen) < 0.5, max(seen)
+    assert u == pytest.approx(1.0, abs=0.01)
