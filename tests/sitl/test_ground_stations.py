@@ -86,8 +86,12 @@ def test_mavproxy_headless_drives_the_boat(tmp_path):
             console.wait_for(r"DO_SET_MODE", console.send("mode MANUAL"))
             console.wait_for(r"\bARMED\b", console.send("arm throttle"))
             console.send("rc 3 1700")
-            time.sleep(8.0)          # the otter speeding up: the speed is asked for 8 s after the throttle
-            console.wait_for(r"groundspeed", console.send("status VFR_HUD"))
+            # the otter speeding up: asked for once a second (at most 20 s), not after a fixed 8 s
+            for _ in range(20):
+                m = console.wait_for(r"groundspeed : ([0-9.]+)", console.send("status VFR_HUD"), timeout_s=5.0)
+                if m and float(m.group(1)) > 0.5:
+                    break
+                time.sleep(1.0)
             console.wait_for(r"Saved \d+ waypoints", console.send("wp list"))
             text = console.end_input(timeout_s=15)
         finally:
