@@ -21,6 +21,12 @@ number, so a case is the same whatever runs beside it): wind 0-12 m/s from any b
 gusts (std 10 % of the wind), Hs 0-0.5 m from the wind, current 0-0.5 m/s towards any bearing,
 mass +-20 %, drag +-30 %, thrust +-15 % (the plant differs, the companion's file does not),
 GPS noise x1-x2, at least 100 ms of loop delay (3 ticks each way at 50 Hz: 120 ms).  The AUV sees no wind and waves.
+
+``--ideal sensors,delay,plant,waves,wind,current`` (``Ideal``): the same cases with some of that
+taken away (no sensor noise, no link delay, the plant exactly its file, no waves, wind or
+current), the rest drawn as before: what the failures owe to what the companion cannot know
+against what the sea and the actuators leave (seed 1, mu_asv: 123 of 200 as drawn, 145 with
+sensors, delay and plant ideal, 149 with no waves).  Records and summary name what was taken away.
 """
 from __future__ import annotations
 
@@ -37,6 +43,7 @@ import numpy as np
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import Vehicle, load_vehicle
+from companion.names import NamedEnum
 from companion.frames import GRAVITY_M_S2
 from companion.metrics import hold_metrics, step_metrics
 from companion.thruster_data import PWM_MAX_US, PWM_MIN_US, T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V
@@ -80,9 +87,50 @@ class Case:
     thrust_scale: float
     gps_noise_scale: float
     delay_ticks_each_way: int
+    attitude_noise_scale: float = 1.0    # the SITL's attitude noise (SensorNoise's defaults) times this
 
 
-def draw_cases(vehicle: str, n: int, seed: int = 0, delay_s: float = 0.1) -> list[Case]:
+class Ideal(NamedEnum):
+    """What ``sitl evaluate --campaign --ideal`` takes out of each drawn case."""
+    SENSORS = "sensors"    # no GPS or attitude noise
+    DELAY = "delay"        # no link delay
+    PLANT = "plant"        # the plant is the companion's file (no mass, drag or thrust mismatch)
+    WAVES = "waves"
+    WIND = "wind"
+    CURRENT = "current"
+
+
+def parse_ideal(text: str) -> frozenset[Ideal]:
+    """``--ideal``'s comma-separated parts; ValueError naming the allowed ones."""
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    allowed = ", ".join(i.value for i in Ideal)
+    unknown = [p for p in parts if p not in {i.value for i in Ideal}]
+    if unknown or not parts:
+        raise ValueError(f"--ideal {text!r}: {'unknown ' + ', '.join(unknown) if unknown else 'nothing given'} "
+                         f"(allowed: {allowed}, comma-separated)")
+    return frozenset(Ideal(p) for p in parts)
+
+
+def idealised(case: Case, ideal: frozenset[Ideal]) -> Case:
+    """The drawn case with ``ideal``'s parts taken away (the other draws kept as they were)."""
+    kw: dict = {}
+    if Ideal.SENSORS in ideal:
+        kw.update(gps_noise_scale=0.0, attitude_noise_scale=0.0)
+    if Ideal.DELAY in ideal:
+        kw.update(delay_ticks_each_way=0)
+    if Ideal.PLANT in ideal:
+        kw.update(mass_scale=1.0, drag_scale=1.0, thrust_scale=1.0)
+    if Ideal.WAVES in ideal:
+        kw.update(wave_hs_m=0.0)
+    if Ideal.WIND in ideal:
+        kw.update(wind_m_s=0.0)
+    if Ideal.CURRENT in ideal:
+        kw.update(current_m_s=0.0)
+    return replace(case, **kw)
+
+
+def draw_cases(vehicle: str, n: int, seed: int = 0, delay_s: float = 0.1,
+               ideal: frozenset[Ideal] = frozenset()) -> list[Case]:
     spec = VEHICLES[vehicle]
     out = []
     for i in range(n):
@@ -95,7 +143,7 @@ def draw_cases(vehicle: str, n: int, seed: int = 0, delay_s: float = 0.1) -> lis
                         float(rng.uniform(0.0, 360.0)), float(rng.uniform(0.8, 1.2)), float(rng.uniform(0.7, 1.3)),
                         float(rng.uniform(0.85, 1.15)), float(rng.uniform(1.0, 2.0)),
                         math.ceil(delay_s / 2.0 * rate - 1e-9)))   # at least delay_s in all
-    return out
+    return [idealised(c, ideal) for c in out] if ideal else out
 
 
 def _scaled_voltage(voltage_v: float, scale: float) -> float:
@@ -184,7 +232,11 @@ def run_case(case: Case) -> dict:
     sea = EnvironmentConfig(wind_speed_m_s=case.wind_m_s, wind_from_deg=case.wind_from_deg,
                             gust_std_m_s=0.1 * case.wind_m_s, wave_hs_m=case.wave_hs_m,
                             current_speed_m_s=case.current_m_s, current_to_deg=case.current_to_deg)
-    sensors = SensorNoise(gps_noise_m=0.3 * case.gps_noise_scale, gps_velocity_noise_m_s=0.05 * case.gps_noise_scale)
+    base = SensorNoise()
+    sensors = replace(base, gps_noise_m=base.gps_noise_m * case.gps_noise_scale,
+                      gps_velocity_noise_m_s=base.gps_velocity_noise_m_s * case.gps_noise_scale,
+                      heading_noise_deg=base.heading_noise_deg * case.attitude_noise_scale,
+                      yaw_rate_noise_deg_s=base.yaw_rate_noise_deg_s * case.attitude_noise_scale)
     link = LinkImpairment(delay_ticks=case.delay_ticks_each_way, seed=case.index)
     rec = {"case": asdict(case)}
     try:
@@ -317,20 +369,23 @@ class CampaignStats:
 
 def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None = None, cluster: str | None = None,
                  chunk: int | None = None, store: Path | None = None, progress: bool = False,
-                 stats: CampaignStats | None = None) -> list[dict]:
+                 stats: CampaignStats | None = None, ideal: frozenset[Ideal] = frozenset()) -> list[dict]:
     """The records of every case, in case order (vehicle, then case number), whatever runs them:
     chunks of ``chunk`` cases on ``sitl.engine``'s engine (this process, a local Dask cluster of
     ``workers``, or the cluster at ``cluster``).  With ``store`` (a JSON-lines file), finished
-    chunks are appended as they come and a rerun skips the cases already there."""
+    chunks are appended as they come and a rerun skips the cases already there.  ``ideal``: what
+    is taken out of every case (``idealised``)."""
     from sitl.batch_eval import auto_chunk_size, campaign_chunks
     from sitl.engine import ChunkLost, cluster_address, open_engine, run_chunks
     from sitl.results_store import ResultsStore
     stats = stats if stats is not None else CampaignStats()
-    cases = [c for v in vehicles for c in draw_cases(v, n, seed)]
+    cases = [c for v in vehicles for c in draw_cases(v, n, seed, ideal=ideal)]
     db = None
     if store is not None:
         db = ResultsStore(store, {"store": "sitl campaign", "vehicles": list(vehicles), "n": n, "seed": seed,
-                                  "inputs": inputs_digest(vehicles)})
+                                  "inputs": inputs_digest(vehicles),
+                                  # only when given: a store of the drawn cases written before --ideal resumes
+                                  **({"ideal": sorted(map(str, ideal))} if ideal else {})})
         stats.chunks_resumed = db.chunks_read
     todo = [c for c in cases if db is None or (c.vehicle, c.index) not in db.records]
     stats.cases_resumed = len(cases) - len(todo)
@@ -384,8 +439,10 @@ def summary(records: list[dict]) -> dict:
     return out
 
 
-def text_summary(summ: dict, wall_s: float) -> str:
-    lines = [f"{'vehicle':<12}{'task':<9}{'cases':>6}{'passed':>8}{'rate':>7}{'PWM std':>9}  failed checks"]
+def text_summary(summ: dict, wall_s: float, ideal: frozenset[Ideal] = frozenset()) -> str:
+    lines = [f"ideal: {', '.join(sorted(map(str, ideal)))} taken out of every case (--ideal): not the campaign's "
+             "figures"] if ideal else []
+    lines += [f"{'vehicle':<12}{'task':<9}{'cases':>6}{'passed':>8}{'rate':>7}{'PWM std':>9}  failed checks"]
     for v, s in summ.items():
         for task, t in s["by_task"].items():
             fails = ", ".join(f"{k} {n}" for k, n in sorted(t["failed_checks"].items())) or "-"
@@ -428,7 +485,7 @@ def plot_pass_rate(records: list[dict], path: Path) -> Path:
 
 def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None, seed: int = 0,
                  workers: int | None = None, cluster: str | None = None, chunk: int | None = None,
-                 bench: bool = False) -> int:
+                 bench: bool = False, ideal: frozenset[Ideal] = frozenset()) -> int:
     from sitl.results_store import StoreMismatch
     if bench:
         return _cmd_bench(n, vehicles, seed, workers or 2, cluster, chunk, as_json)
@@ -437,7 +494,7 @@ def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None
     store = Path(out_dir) / "results.jsonl" if out_dir else None
     try:
         records = run_campaign(vehicles, n, seed, workers, cluster, chunk, store, progress=sys.stderr.isatty(),
-                               stats=stats)
+                               stats=stats, ideal=ideal)
     except StoreMismatch as exc:
         print(f"sitl evaluate: {exc}", file=sys.stderr)
         return 2
@@ -455,14 +512,16 @@ def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None
               f"ran {stats.cases_run} on {stats.engine}", file=sys.stderr)
     summ = summary(records)
     strict = json.loads(json.dumps(records, default=float).replace("Infinity", "null").replace("NaN", "null"))
+    head = {"ideal": sorted(map(str, ideal))}
     if as_json:
-        print(json.dumps({"summary": summ, "wall_s": round(wall, 1), "records": strict}, indent=1))
+        print(json.dumps({**head, "summary": summ, "wall_s": round(wall, 1), "records": strict}, indent=1))
     else:
-        print(text_summary(summ, wall))
+        print(text_summary(summ, wall, ideal))
     if out_dir:
         d = Path(out_dir)
         d.mkdir(parents=True, exist_ok=True)
-        (d / "campaign.json").write_text(json.dumps({"summary": summ, "wall_s": wall, "records": strict}, indent=1))
+        (d / "campaign.json").write_text(json.dumps({**head, "summary": summ, "wall_s": wall, "records": strict},
+                                                    indent=1))
         p = plot_pass_rate(records, d / "pass_rate.png")
         if not as_json:
             print(f"wrote {d / 'campaign.json'}, {p}")

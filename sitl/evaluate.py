@@ -341,12 +341,14 @@ def add_evaluate_parser(sub) -> None:
                    "chunks per worker, at most 8)")
     p.add_argument("--bench", action="store_true", help="with --campaign: cases/s in one process and on --workers "
                    "(default 2) Dask workers, their ratio and the overhead per chunk")
+    p.add_argument("--ideal", metavar="PARTS", help="with --campaign: take these out of every case, comma-separated "
+                   "(sensors, delay, plant, waves, wind, current): what the failures owe to each")
     p.set_defaults(func=_cmd_evaluate)
 
 
 def _cmd_evaluate(args) -> int:
     if args.campaign is not None:
-        from sitl.campaign import VEHICLES, cmd_campaign
+        from sitl.campaign import VEHICLES, cmd_campaign, parse_ideal
         vehicles = [v for v in args.vehicles.split(",") if v]
         unknown = [v for v in vehicles if v not in VEHICLES]
         if unknown or args.campaign < 1:
@@ -355,8 +357,13 @@ def _cmd_evaluate(args) -> int:
         if (args.workers is not None and args.workers < 1) or (args.chunk is not None and args.chunk < 1):
             print("sitl evaluate: --workers and --chunk need N >= 1", file=sys.stderr)
             return 2
+        try:
+            ideal = parse_ideal(args.ideal) if args.ideal is not None else frozenset()
+        except ValueError as exc:
+            print(f"sitl evaluate: {exc}", file=sys.stderr)
+            return 2
         return cmd_campaign(args.campaign, vehicles, args.json, args.out, args.seed, args.workers, args.cluster,
-                            args.chunk, args.bench)
+                            args.chunk, args.bench, ideal)
     runs: dict = {}
     records = evaluate(args.seed, runs)
     if args.json:

@@ -225,3 +225,55 @@ def test_a_failure_with_the_actuators_at_their_end_stops_is_counted_as_such():
     s = summary([rec(False, 0.09), rec(False, 0.01), rec(True, 0.2)])
     assert s["mu_asv"]["by_task"]["heading"]["failed_saturated"] == 1    # failed, and at the stops >= 5 %
     assert "settling 2 (1 of the failed at an actuator's end stop)" in text_summary(s, 1.0)
+
+
+def test_ideal_takes_out_only_the_parts_named_and_says_so(capsys):
+    from sitl.campaign import Ideal, parse_ideal
+    drawn = draw_cases("mu_asv", 6, seed=1)
+    ideal = draw_cases("mu_asv", 6, seed=1, ideal=parse_ideal("sensors,delay,plant"))
+    for a, b in zip(drawn, ideal):
+        assert (b.gps_noise_scale, b.attitude_noise_scale, b.delay_ticks_each_way) == (0.0, 0.0, 0)
+        assert (b.mass_scale, b.drag_scale, b.thrust_scale) == (1.0, 1.0, 1.0)
+        assert (b.wind_m_s, b.wind_from_deg, b.wave_hs_m, b.current_m_s) == (a.wind_m_s, a.wind_from_deg,
+                                                                            a.wave_hs_m, a.current_m_s)
+    sea = draw_cases("mu_asv", 6, seed=1, ideal=frozenset({Ideal.WAVES, Ideal.WIND, Ideal.CURRENT}))
+    assert all(c.wave_hs_m == c.wind_m_s == c.current_m_s == 0.0 for c in sea)
+    assert [c.gps_noise_scale for c in sea] == [c.gps_noise_scale for c in drawn]
+    with pytest.raises(ValueError, match="unknown noise .*allowed: sensors, delay, plant, waves, wind, current"):
+        parse_ideal("sensors,noise")
+    assert main(["evaluate", "--campaign", "2", "--vehicles", "otter", "--ideal", "gps"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--ideal 'gps': unknown gps (allowed:" in err[0]
+    assert main(["evaluate", "--campaign", "2", "--vehicles", "otter", "--ideal", "waves", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ideal"] == ["waves"] and all(r["case"]["wave_hs_m"] == 0.0 for r in doc["records"])
+
+
+def test_a_quartering_sea_fails_the_otters_speed_step_and_without_its_waves_it_passes():
+    """Otter case 144 (seed 1): 3.3 m/s wind and Hs 0.17 m from 134 deg, on the quarter of a boat
+    heading north.  The waves yaw the catamaran; its differential swings end to end chasing them and
+    the speed's 2-period mean leaves the 5 % band for 42 s.  The same case without waves (--ideal
+    waves) settles in 4.3 s with 11 us of PWM std.  With perfect sensors and no delay (--ideal
+    sensors,delay) it settles in 5 s, its differential still swinging 270 us: each of the two alone
+    leaves it failing (42-58 s), together they give the speed's mean its margin, not the thrusters
+    their calm."""
+    from sitl.campaign import parse_ideal
+    case = draw_cases("otter", 145, seed=1)[144]
+    drawn = run_case(case)
+    assert not drawn["passed"] and drawn["metrics"]["settling_s"] > 40.0
+    assert drawn["metrics"]["thruster_pwm_std_us"] > 250.0
+    calm = run_case(draw_cases("otter", 145, seed=1, ideal=parse_ideal("waves"))[144])
+    assert calm["passed"] and calm["metrics"]["settling_s"] < 6.0 and calm["metrics"]["thruster_pwm_std_us"] < 20.0
+    informed = run_case(draw_cases("otter", 145, seed=1, ideal=parse_ideal("sensors,delay"))[144])
+    assert informed["passed"] and informed["metrics"]["settling_s"] < 6.0
+    assert informed["metrics"]["thruster_pwm_std_us"] > 250.0
+    for part in ("sensors", "delay"):
+        assert run_case(draw_cases("otter", 145, seed=1, ideal=parse_ideal(part))[144])["metrics"]["settling_s"] > 40.0
+
+
+def test_an_idealised_run_does_not_resume_from_the_drawn_cases_store(tmp_path, capsys):
+    assert main(["evaluate", "--campaign", "1", "--vehicles", "otter", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", "--campaign", "1", "--vehicles", "otter", "--ideal", "waves", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "results.jsonl" in err[0]
