@@ -43,9 +43,9 @@ import numpy as np
 from companion.config.controller import load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import Vehicle, load_vehicle
-from companion.names import NamedEnum
 from companion.frames import GRAVITY_M_S2
 from companion.metrics import hold_metrics, step_metrics
+from companion.names import NamedEnum
 from companion.thruster_data import PWM_MAX_US, PWM_MIN_US, T200_MAX_FORWARD_N, T200_MAX_VOLTAGE_V
 from sitl.closed_loop import LinkImpairment, SensorNoise, run_closed_loop
 from sitl.environment import EnvironmentConfig

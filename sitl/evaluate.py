@@ -347,6 +347,9 @@ def add_evaluate_parser(sub) -> None:
 
 
 def _cmd_evaluate(args) -> int:
+    if args.ideal is not None and args.campaign is None:
+        print("sitl evaluate: --ideal is for the campaign: add --campaign N", file=sys.stderr)
+        return 2
     if args.campaign is not None:
         from sitl.campaign import VEHICLES, cmd_campaign, parse_ideal
         vehicles = [v for v in args.vehicles.split(",") if v]

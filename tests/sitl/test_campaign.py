@@ -244,6 +244,8 @@ def test_ideal_takes_out_only_the_parts_named_and_says_so(capsys):
     assert main(["evaluate", "--campaign", "2", "--vehicles", "otter", "--ideal", "gps"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--ideal 'gps': unknown gps (allowed:" in err[0]
+    assert main(["evaluate", "--ideal", "waves"]) == 2
+    assert capsys.readouterr().err.strip() == "sitl evaluate: --ideal is for the campaign: add --campaign N"
     assert main(["evaluate", "--campaign", "2", "--vehicles", "otter", "--ideal", "waves", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["ideal"] == ["waves"] and all(r["case"]["wave_hs_m"] == 0.0 for r in doc["records"])
