@@ -29,6 +29,7 @@ class MissionProgress:
     step_start_s: float | None = None
     hold_ned: tuple[float, float] | None = None
     heading_rad: float | None = None
+    brake_from_m_s: float | None = None    # braking before a hold: the surge it began at (None: not braking)
     waypoint_index: int = 0
     leg_start_ned: tuple[float, float] | None = None
     done: bool = False
@@ -61,25 +62,50 @@ def stopping_point(nav: NavEstimate, decel_m_s2: float) -> tuple[float, float]:
     return nav.north_m + vn * ahead_s, nav.east_m + ve * ahead_s
 
 
+BRAKE_FROM_M_S = 0.2      # a hold: here entered slower than this holds at once
+BRAKE_DONE_M_S = 0.1      # braking ends (the hold is taken) once the surge is under this ...
+BRAKE_SETTLE_MAX_S = 30.0  # ... or this long after the set-point reached 0 (a current that keeps it moving)
+
+
+def _braking_setpoint(progress: MissionProgress, nav: NavEstimate, now_s: float,
+                      brake_decel_m_s2: float) -> float | None:
+    """The surge set-point while braking before a hold (falling from where it began at
+    ``brake_decel_m_s2``, then 0 until the boat has come to rest), or None once braking is over.
+    Why brake on the speed loop: a slow drive (the mu_asv's mains lag 13.6 s) cannot stop at the
+    position loop's pace; handed a hold point under way at 1 m/s, that loop ran the mains full astern
+    for 7 s and the boat 2.7 m past the point and back (demo, seeds 1-2)."""
+    elapsed = now_s - progress.step_start_s
+    ramp = progress.brake_from_m_s - brake_decel_m_s2 * elapsed
+    if ramp > 0.0:
+        return ramp
+    ramp_s = progress.brake_from_m_s / brake_decel_m_s2
+    if abs(nav.surge_m_s) > BRAKE_DONE_M_S and elapsed < ramp_s + BRAKE_SETTLE_MAX_S:
+        return 0.0
+    return None
+
+
 def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstimate, now_s: float,
                      lookahead_m: float, acceptance_radius_m: float,
-                     stopping_decel_m_s2: float = 0.0) -> tuple[Setpoint, MissionProgress]:
+                     stopping_decel_m_s2: float = 0.0, brake_decel_m_s2: float = 0.0) -> tuple[Setpoint, MissionProgress]:
     if progress.done or progress.step_index >= len(mission.steps):
         return Setpoint(), evolve(progress, done=True)
     step = mission.steps[progress.step_index]
     if progress.step_start_s is None:  # entering the step: capture what "here" means
-        hold = None
-        if step.hold == "here":     # under way: where it can stop, not where it was (it would run past and back)
+        hold, brake_from = None, None
+        if step.hold == "here" and brake_decel_m_s2 > 0.0 and nav.surge_m_s > BRAKE_FROM_M_S:
+            brake_from = nav.surge_m_s    # brake first; the hold is taken where the boat comes to rest
+        elif step.hold == "here":     # under way: where it can stop, not where it was (it would run past and back)
             hold = stopping_point(nav, stopping_decel_m_s2)
         elif step.north_m is not None or step.east_m is not None:
             hold = (step.north_m or 0.0, step.east_m or 0.0)
         elif step.lat_deg is not None and nav.origin is not None:
             hold = lat_lon_to_ned(step.lat_deg, step.lon_deg, nav.origin)
         progress = evolve(progress, step_start_s=now_s, hold_ned=hold, heading_rad=nav.heading_rad,
-                           waypoint_index=0, leg_start_ned=(nav.north_m, nav.east_m))
+                           brake_from_m_s=brake_from, waypoint_index=0, leg_start_ned=(nav.north_m, nav.east_m))
     if now_s - progress.step_start_s >= step.duration_s:
         nxt = evolve(MissionProgress(), step_index=progress.step_index + 1)
-        return mission_setpoint(mission, nxt, nav, now_s, lookahead_m, acceptance_radius_m, stopping_decel_m_s2)
+        return mission_setpoint(mission, nxt, nav, now_s, lookahead_m, acceptance_radius_m, stopping_decel_m_s2,
+                                brake_decel_m_s2)
     # one Setpoint per tick, built with all it holds
     index, name = progress.step_index, step.name or f"step {progress.step_index + 1}"
     if step.neutral == "yes":
@@ -93,14 +119,20 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
         if math.hypot(target[0] - nav.north_m, target[1] - nav.east_m) < acceptance_radius_m:
             progress = evolve(progress, waypoint_index=i + 1, leg_start_ned=target)
             return mission_setpoint(mission, progress, nav, now_s, lookahead_m, acceptance_radius_m,
-                                    stopping_decel_m_s2)
+                                    stopping_decel_m_s2, brake_decel_m_s2)
         heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target, lookahead_m)
         return Setpoint(index, name, neutral=False, surge_m_s=step.speed_m_s or 1.0, heading_rad=heading,
                         cross_track_m=cross), progress
     heading = _step_heading(step, progress, nav)
+    held_heading = heading if heading is not None else progress.heading_rad
+    if progress.brake_from_m_s is not None:
+        surge = _braking_setpoint(progress, nav, now_s, brake_decel_m_s2)
+        if surge is not None:
+            return Setpoint(index, name, neutral=False, surge_m_s=surge, heading_rad=held_heading), progress
+        progress = evolve(progress, brake_from_m_s=None, hold_ned=stopping_point(nav, stopping_decel_m_s2))
     if progress.hold_ned is not None:
         return Setpoint(index, name, neutral=False, hold_north_m=progress.hold_ned[0], hold_east_m=progress.hold_ned[1],
-                        heading_rad=heading if heading is not None else progress.heading_rad), progress
+                        heading_rad=held_heading), progress
     roll_rate = math.radians(step.roll_rate_deg_s) if step.roll_rate_deg_s is not None else None
     return Setpoint(index, name, neutral=False, surge_m_s=step.surge_m_s, heading_rad=heading,
                     roll_rate_rad_s=roll_rate), progress

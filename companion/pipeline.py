@@ -200,7 +200,7 @@ class Pipeline:
         else:
             g = self.cfg.guidance
             sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, g.lookahead_m,
-                                                 g.acceptance_radius_m, g.stopping_decel_m_s2)
+                                                 g.acceptance_radius_m, g.stopping_decel_m_s2, g.brake_decel_m_s2)
         if self.heading_override is not None:
             step, heading = self.heading_override
             if step == sp.step_index and sp.hold_north_m is not None:

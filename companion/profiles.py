@@ -62,12 +62,18 @@ DOB = "dob"
 
 
 def _disturbance(name: str, g, x: float, model_rate: float, internal: ControlInternal, dt: float,
-                 store: dict[str, tuple]) -> float:
+                 store: dict[str, tuple], takes_over: str | None = None) -> float:
     """The observer's estimate for one loop (0 for the seed laws); ``model_rate`` = f(x) + b u_applied;
-    ``g``: the loop's gains (law, observer bandwidth, order and the filter on its estimate)."""
+    ``g``: the loop's gains (law, observer bandwidth, order and the filter on its estimate).
+    ``takes_over``: the loop this one replaces on the same axis (the surge loop, for the along
+    position loop of a hold entered under way): starting, it takes that loop's estimate, the same
+    acceleration along the hull, instead of 0.  From 0 the wind set the mu_asv back 0.3 m/s after
+    braking to a hold while the estimate built up (within 0.5 m of the point 32 s after the hold
+    began instead of 12-14 s)."""
     if g.law != DOB:
         return 0.0
-    d, rate, x_prev, smooth = internal.observers.get(name, (0.0, 0.0, None, None))
+    start = internal.observers.get(takes_over, (0.0,))[0] if takes_over is not None else 0.0
+    d, rate, x_prev, smooth = internal.observers.get(name, (start, 0.0, None, None))
     if g.observer_order == 2:   # follows a disturbance that changes (wave groups), predicted a tick ahead
         d, rate = observe_with_rate(d, rate, x, x_prev, model_rate, dt, g.observer_bandwidth_rad_s)
         out = predict(d, rate, dt)
@@ -261,7 +267,7 @@ def _physical(profile, m: PhysicalModel, cfg, nav, sp, internal, dt):
         g = cfg.station.along
         uf = _filtered("along", u, g.measurement_filter_s, internal, dt, filt)
         f_x = m.surge_terms(uf, v, r) / m.m11
-        d_x = _disturbance("along", g, uf, f_x + a_x / m.m11, internal, dt, obs)
+        d_x = _disturbance("along", g, uf, f_x + a_x / m.m11, internal, dt, obs, takes_over="surge")
         # dob: the hull's own damping is left to damp (the reference velocity is 0), not cancelled
         x_cmd, ints["along"], d = position_smc(e_x, uf, 0.0 if g.law == DOB else f_x, 1.0 / m.m11, g, ints["along"],
                                                dt, _limit(internal, "X"), d_x)

@@ -205,6 +205,11 @@ class Guidance:
                                         doc="a hold: here step entered under way holds where the boat stops "
                                             "braking at this (v^2 / 2a ahead along its track, as ArduPilot's "
                                             "Loiter); 0 = where the step began")
+    brake_decel_m_s2: float = number(0.0, 50.0, default=0.0,
+                                     doc="a hold: here step entered under way (over 0.2 m/s) first brakes on the "
+                                         "speed loop, its set-point falling at this, and holds where the boat then "
+                                         "comes to rest (under 0.1 m/s; its stopping point at stopping_decel_m_s2); "
+                                         "0 = the hold at once")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -103,8 +103,16 @@ source: >
   guidance stopping_decel_m_s2 0.2: a hold entered under way (the demo: at 1 m/s) holds where
   the boat stops braking at 0.2 m/s^2, 2.5 m ahead, as ArduPilot's Loiter holds its stopping
   point; held where the step began, the boat ran 5.2 m past it with the mains full astern and
-  was back within 0.5 m after ~50 s; now 2.5 m past, ~25 s (0.1: 5 m ahead, it stopped short and
-  backed 2.7 m off).
+  was back within 0.5 m after ~50 s; then 2.5 m past, ~25 s (0.1: 5 m ahead, it stopped short and
+  backed 2.7 m off).  guidance brake_decel_m_s2 0.2: such a hold now first brakes on the speed loop
+  (its set-point falling at 0.2 m/s^2, then 0 until the boat is under 0.1 m/s) and is taken where
+  the boat came to rest, 8.2-8.5 m on, the along loop's observer starting from the surge loop's
+  estimate: the position loop at 1 m/s had run the mains full astern 7.4 s (the x6.8 overdrive of
+  the 2 s drive turns a modest braking force into the end stop) and the boat 2.6-2.8 m past the
+  point; now 0-0.5 s astern, 0.24-0.33 m past, within 0.5 m from 12 s on, p95 after 60 s 0.23-0.30
+  m (seeds 1-3; 0.28 / 0.24 m before on seeds 1-2).  0.1 and 0.05 stop 10.6 / 15.5 m on, no better;
+  the observer from 0, the wind set the boat back 0.35 m/s after the hold began (within 0.5 m only
+  from 32 s).
   thruster_dead_zone 0.02: commands under 2 % of a T200's thrust stay neutral instead of jumping
   its +-36 us dead band on every sign change of the sensor noise (the bow led to 0.15 s dithered
   at 10 us/tick with 1 %; 2.7 with 2 %, heading p95 0.5 deg).
@@ -140,5 +148,5 @@ station:
   thruster_dead_zone_demand_s: 0.3
   lateral_weight: 0.05
 navigation: {accel_std_m_s2: 0.2}
-guidance: {stopping_decel_m_s2: 0.2}
+guidance: {stopping_decel_m_s2: 0.2, brake_decel_m_s2: 0.2}
 safety: {on_cannot_hold: into_wind}

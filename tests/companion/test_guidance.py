@@ -75,7 +75,48 @@ def test_the_pipeline_hands_its_controllers_stopping_decel_to_guidance():
     under_way = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 1.0, 0.0), heading_rad=0.0, yaw_rate_rad_s=0.0)
     cfg = load_controller("mu_asv_station")
     for decel, ahead_m in ((cfg.guidance.stopping_decel_m_s2, 2.5), (0.0, 0.0)):
-        pipe = Pipeline(load_vehicle("mu_asv"), replace(cfg, guidance=replace(cfg.guidance, stopping_decel_m_s2=decel)), m)
+        at_once = replace(cfg.guidance, stopping_decel_m_s2=decel, brake_decel_m_s2=0.0)
+        pipe = Pipeline(load_vehicle("mu_asv"), replace(cfg, guidance=at_once), m)
         sp = pipe.tick(under_way, 100.0, 0.02)[0]
         assert (sp.hold_north_m, sp.hold_east_m) == pytest.approx((3.0 + ahead_m, 4.0)), decel
-    assert Guidance().stopping_decel_m_s2 == 0.0
+    assert Guidance().stopping_decel_m_s2 == 0.0 and Guidance().brake_decel_m_s2 == 0.0
+    # the file as shipped brakes first (brake_decel_m_s2 0.2): a surge set-point, no hold point yet
+    sp = Pipeline(load_vehicle("mu_asv"), cfg, m).tick(under_way, 100.0, 0.02)[0]
+    assert sp.hold_north_m is None and sp.surge_m_s == pytest.approx(1.0) and sp.heading_rad == 0.0
+
+
+def test_a_hold_here_entered_under_way_brakes_on_the_speed_loop_then_holds_where_the_boat_stops():
+    """brake_decel_m_s2: the surge set-point falls from the boat's surge at that rate, stays at 0 until
+    the boat is under 0.1 m/s (or 30 s after the ramp), and the hold is then taken where it is (its
+    stopping point at stopping_decel_m_s2).  Entered slower than 0.2 m/s, or with a hold point given,
+    the hold starts at once."""
+    from companion.guidance import BRAKE_SETTLE_MAX_S
+    m = parse_mission({"name": "m", "steps": [{"duration_s": 100, "hold": "here", "heading_deg": 10}]}, "m")
+    args = (8.0, 3.0, 0.2, 0.2)     # lookahead, acceptance, stopping 0.2 m/s^2, braking 0.2 m/s^2
+
+    def nav(n, vn):
+        return NavEstimate(origin=(35.0, 139.8), x=(n, 0.0, vn, 0.0), heading_rad=0.0)
+    sp, p = mission_setpoint(m, MissionProgress(), nav(0.0, 1.0), 100.0, *args)
+    assert sp.hold_north_m is None and sp.surge_m_s == pytest.approx(1.0) and sp.heading_rad == pytest.approx(
+        math.radians(10))
+    sp, p = mission_setpoint(m, p, nav(2.0, 0.8), 102.5, *args)
+    assert sp.surge_m_s == pytest.approx(0.5) and sp.hold_north_m is None
+    sp, p = mission_setpoint(m, p, nav(5.0, 0.4), 106.0, *args)     # the ramp is over, the boat not yet
+    assert sp.surge_m_s == 0.0 and sp.hold_north_m is None
+    sp, p = mission_setpoint(m, p, nav(6.0, 0.05), 110.0, *args)    # at rest: held here, 6 mm ahead
+    assert (sp.hold_north_m, sp.hold_east_m) == pytest.approx((6.0 + 0.05 * 0.05 / 0.4, 0.0))
+    assert sp.surge_m_s is None and sp.heading_rad == pytest.approx(math.radians(10))
+    sp, p = mission_setpoint(m, p, nav(7.0, 0.3), 111.0, *args)     # and it stays held where it was taken
+    assert sp.hold_north_m == pytest.approx(6.0, abs=0.01)
+    # a current that keeps it moving: held 30 s after the ramp ended, wherever it is
+    sp, p = mission_setpoint(m, MissionProgress(), nav(0.0, 1.0), 0.0, *args)
+    for t in (5.0, 5.0 + BRAKE_SETTLE_MAX_S - 0.1):
+        sp, p = mission_setpoint(m, p, nav(20.0, 0.3), t, *args)
+        assert sp.surge_m_s == 0.0
+    sp, p = mission_setpoint(m, p, nav(20.0, 0.3), 5.0 + BRAKE_SETTLE_MAX_S, *args)
+    assert sp.hold_north_m == pytest.approx(20.0 + 0.09 / 0.4)
+    slow, _ = mission_setpoint(m, MissionProgress(), nav(0.0, 0.15), 0.0, *args)
+    assert slow.hold_north_m == pytest.approx(0.15 * 0.15 / 0.4) and slow.surge_m_s is None
+    given = parse_mission({"name": "m", "steps": [{"duration_s": 100, "north_m": 30.0, "east_m": 0.0}]}, "m")
+    sp, _ = mission_setpoint(given, MissionProgress(), nav(0.0, 1.0), 0.0, *args)
+    assert (sp.hold_north_m, sp.hold_east_m) == (30.0, 0.0)

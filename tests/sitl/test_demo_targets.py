@@ -32,10 +32,11 @@ def _run(seed: int, wind_m_s: float, hs_m: float):
 
 
 def _hold(tr, sel):
-    """Truth against the hold point the companion chose (its estimate when the step began)."""
+    """Truth against the hold point the companion chose (arriving under way: where it came to rest
+    after braking, guidance's brake_decel_m_s2)."""
     ts, x = tr.t[sel], tr.state[sel]
     keep = ts >= ts[0] + HOLD_SETTLE_S
-    sp = tr.setpoints[int(np.argmax(sel))]
+    sp = tr.setpoints[int(np.flatnonzero(sel)[np.argmax(keep)])]
     hm = hold_metrics(x[keep, 0] - sp.hold_north_m, x[keep, 1] - sp.hold_east_m,
                       (x[keep, 2] + math.pi) % (2 * math.pi) - math.pi)
     return hm, float(np.max(np.std(tr.pwm[sel][keep][:, MAINS], axis=0)))
@@ -107,3 +108,40 @@ def test_rudder_and_skid_steer_demos_meet_every_target(vehicle):
         assert m.overshoot_pct <= tg["overshoot_pct"] and m.settling_time_s <= tg["settling_time_s"], (s, m)
         assert m.steady_error_pct * 30.0 / 100.0 <= tg["steady_error_deg"], (s, m)
         prev_heading = s["heading_deg"]
+
+
+def _arrival(cfg, seed: int):
+    """40 s at 1 m/s, then hold: here in the demo's sea: (full astern s, m past the point, s from the
+    step's start after which the boat stays within 0.5 m of the point it holds, p95 after 60 s)."""
+    v = load_vehicle("mu_asv")
+    mission = parse_mission({"name": "a", "steps": [{"name": "run", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 0},
+                                                    {"name": "hold", "duration_s": 120, "hold": "here",
+                                                     "heading_deg": 0}]}, "test")
+    x0 = [0.0] * 8
+    x0[4] = 1.0
+    tr = run_closed_loop(v, v, cfg, mission, EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=seed,
+                         initial_state=x0, sensors=SensorNoise(), link=LinkImpairment(delay_ticks=2, seed=seed))
+    k = np.flatnonzero([sp.step_index == 1 for sp in tr.setpoints])
+    sp, t = tr.setpoints[k[-1]], tr.t[k] - tr.t[k[0]]
+    d = np.hypot(tr.state[k, 0] - sp.hold_north_m, tr.state[k, 1] - sp.hold_east_m)
+    out = np.flatnonzero(d > 0.5)
+    return (float(np.sum(tr.pwm[k, 0] <= 1101) / cfg.rate_hz), float(np.max(tr.state[k, 0] - sp.hold_north_m)),
+            float(t[out[-1]]) if len(out) else 0.0, float(np.percentile(d[t >= HOLD_SETTLE_S], 95)))
+
+
+def test_arriving_under_way_it_brakes_and_holds_where_it_stops_without_running_past_and_back():
+    """The shipped file brakes on the speed loop (0.2 m/s^2) and holds where the boat came to rest,
+    its along observer starting from the surge loop's estimate: mains at full astern 0-0.5 s, at most
+    0.33 m past the point, within 0.5 m of it from 12 s on (seeds 1-2).  Holding at once the
+    stopping point 2.5 m ahead (brake_decel_m_s2 0), the position loop ran the mains full astern for
+    7.4 s and the boat 2.6-2.8 m past the point, back within 0.5 m after 20-21 s."""
+    from dataclasses import replace
+    cfg = load_controller(DEMOS["mu_asv"]["controller"])
+    assert cfg.guidance.brake_decel_m_s2 == 0.2
+    at_once = replace(cfg, guidance=replace(cfg.guidance, brake_decel_m_s2=0.0))
+    for seed in (1, 2):
+        astern_s, past_m, within_from_s, p95_m = _arrival(cfg, seed)
+        assert astern_s <= 1.0 and past_m < 0.5 and within_from_s < 15.0 and p95_m <= 0.35, (seed, astern_s, past_m,
+                                                                                            within_from_s, p95_m)
+        astern_s, past_m, within_from_s, _ = _arrival(at_once, seed)
+        assert astern_s > 5.0 and past_m > 2.0 and within_from_s > 18.0, (seed, astern_s, past_m, within_from_s)
