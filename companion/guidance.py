@@ -86,7 +86,8 @@ def _braking_setpoint(progress: MissionProgress, nav: NavEstimate, now_s: float,
 
 def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstimate, now_s: float,
                      lookahead_m: float, acceptance_radius_m: float,
-                     stopping_decel_m_s2: float = 0.0, brake_decel_m_s2: float = 0.0) -> tuple[Setpoint, MissionProgress]:
+                     stopping_decel_m_s2: float = 0.0,
+                     brake_decel_m_s2: float = 0.0) -> tuple[Setpoint, MissionProgress]:
     if progress.done or progress.step_index >= len(mission.steps):
         return Setpoint(), evolve(progress, done=True)
     step = mission.steps[progress.step_index]

@@ -35,7 +35,8 @@ SHORT = {"observer_bandwidth_rad_s": "OBS_BW", "observer_order": "OBS_ORD", "obs
          "weathervane_time_constant_s": "WV_TC", "weathervane_min_force_n": "WV_MIN_F",
          "weathervane_position_gain": "WV_GAIN", "weathervane_reference_force_n": "WV_REF_F",
          "weathervane_error_dead_band_m": "WV_ERR_DB", "weathervane_fast_angle_deg": "WV_FAST",
-         "lookahead_m": "LOOKAHEAD", "acceptance_radius_m": "ACC_RAD", "stopping_decel_m_s2": "STOP_DECEL", "brake_decel_m_s2": "BRAKE_DECEL",
+         "lookahead_m": "LOOKAHEAD", "acceptance_radius_m": "ACC_RAD", "stopping_decel_m_s2": "STOP_DECEL",
+         "brake_decel_m_s2": "BRAKE_DECEL",
          "alpha1_mm_s": "ALPHA1",
          "alpha2_rad_s": "ALPHA2", "s11_s": "S11", "s12_s2": "S12", "s21_per_s": "S21",
          "prediction_s": "PRED_S"}

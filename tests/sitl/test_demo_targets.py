@@ -114,9 +114,9 @@ def _arrival(cfg, seed: int):
     """40 s at 1 m/s, then hold: here in the demo's sea: (full astern s, m past the point, s from the
     step's start after which the boat stays within 0.5 m of the point it holds, p95 after 60 s)."""
     v = load_vehicle("mu_asv")
-    mission = parse_mission({"name": "a", "steps": [{"name": "run", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 0},
-                                                    {"name": "hold", "duration_s": 120, "hold": "here",
-                                                     "heading_deg": 0}]}, "test")
+    steps = [{"name": "run", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 0},
+             {"name": "hold", "duration_s": 120, "hold": "here", "heading_deg": 0}]
+    mission = parse_mission({"name": "a", "steps": steps}, "test")
     x0 = [0.0] * 8
     x0[4] = 1.0
     tr = run_closed_loop(v, v, cfg, mission, EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=seed,
