@@ -67,18 +67,23 @@ BRAKE_DONE_M_S = 0.1      # braking ends (the hold is taken) once the surge is u
 BRAKE_SETTLE_MAX_S = 30.0  # ... or this long after the set-point reached 0 (a current that keeps it moving)
 
 
-def _braking_setpoint(progress: MissionProgress, nav: NavEstimate, now_s: float,
-                      brake_decel_m_s2: float) -> float | None:
-    """The surge set-point while braking before a hold (falling from where it began at
+def brakes_first(nav: NavEstimate, brake_decel_m_s2: float) -> bool:
+    """Whether a hold here, entered now, brakes on the speed loop first (``braking_surge``)."""
+    return brake_decel_m_s2 > 0.0 and nav.surge_m_s > BRAKE_FROM_M_S
+
+
+def braking_surge(brake_from_m_s: float, braking_since_s: float, nav: NavEstimate, now_s: float,
+                  brake_decel_m_s2: float) -> float | None:
+    """The surge set-point while braking before a hold (falling from ``brake_from_m_s`` at
     ``brake_decel_m_s2``, then 0 until the boat has come to rest), or None once braking is over.
     Why brake on the speed loop: a slow drive (the mu_asv's mains lag 13.6 s) cannot stop at the
     position loop's pace; handed a hold point under way at 1 m/s, that loop ran the mains full astern
     for 7 s and the boat 2.7 m past the point and back (demo, seeds 1-2)."""
-    elapsed = now_s - progress.step_start_s
-    ramp = progress.brake_from_m_s - brake_decel_m_s2 * elapsed
+    elapsed = now_s - braking_since_s
+    ramp = brake_from_m_s - brake_decel_m_s2 * elapsed
     if ramp > 0.0:
         return ramp
-    ramp_s = progress.brake_from_m_s / brake_decel_m_s2
+    ramp_s = brake_from_m_s / brake_decel_m_s2
     if abs(nav.surge_m_s) > BRAKE_DONE_M_S and elapsed < ramp_s + BRAKE_SETTLE_MAX_S:
         return 0.0
     return None
@@ -93,7 +98,7 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
     step = mission.steps[progress.step_index]
     if progress.step_start_s is None:  # entering the step: capture what "here" means
         hold, brake_from = None, None
-        if step.hold == "here" and brake_decel_m_s2 > 0.0 and nav.surge_m_s > BRAKE_FROM_M_S:
+        if step.hold == "here" and brakes_first(nav, brake_decel_m_s2):
             brake_from = nav.surge_m_s    # brake first; the hold is taken where the boat comes to rest
         elif step.hold == "here":     # under way: where it can stop, not where it was (it would run past and back)
             hold = stopping_point(nav, stopping_decel_m_s2)
@@ -127,7 +132,7 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
     heading = _step_heading(step, progress, nav)
     held_heading = heading if heading is not None else progress.heading_rad
     if progress.brake_from_m_s is not None:
-        surge = _braking_setpoint(progress, nav, now_s, brake_decel_m_s2)
+        surge = braking_surge(progress.brake_from_m_s, progress.step_start_s, nav, now_s, brake_decel_m_s2)
         if surge is not None:
             return Setpoint(index, name, neutral=False, surge_m_s=surge, heading_rad=held_heading), progress
         progress = evolve(progress, brake_from_m_s=None, hold_ned=stopping_point(nav, stopping_decel_m_s2))

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass, replace
 
 from companion.estimation import NavEstimate, lat_lon_to_ned
-from companion.guidance import Setpoint, line_of_sight
+from companion.guidance import Setpoint, braking_surge, brakes_first, line_of_sight, stopping_point
 from companion.mission_protocol import Item
 from companion.names import NamedEnum
 
@@ -155,6 +155,8 @@ class PlanProgress:
     heading_rad: float | None = None                # the heading held on station
     done: bool = False
     end_ned: tuple[float, float] | None = None      # where the mission ended: held
+    brake_from_m_s: float | None = None             # a loiter here entered under way: braking from this surge
+    braking_since_s: float = 0.0
 
     @property
     def on_station(self) -> bool:
@@ -177,8 +179,12 @@ def current_seq(plan: Plan, progress: PlanProgress) -> int:
 
 
 def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: float, lookahead_m: float,
-                  acceptance_radius_m: float, default_speed_m_s: float, home: tuple[float, float] | None
+                  acceptance_radius_m: float, default_speed_m_s: float, home: tuple[float, float] | None,
+                  stopping_decel_m_s2: float = 0.0, brake_decel_m_s2: float = 0.0
                   ) -> tuple[Setpoint, PlanProgress, tuple[Reached, ...]]:
+    """``stopping_decel_m_s2``, ``brake_decel_m_s2``: the controller's guidance, for a loiter here
+    (the operator's hold, a LOITER at 0/0) entered under way: it brakes on the speed loop first and
+    holds where the boat comes to rest, as a mission's hold: here step does (``guidance.py``)."""
     events: list[Reached] = []
     for _ in range(len(plan.items) + 1):   # DO items and reached points advance within one tick
         if progress.done or progress.index >= len(plan.items):
@@ -191,11 +197,23 @@ def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: f
         if item.kind is Kind.SPEED:
             progress = replace(progress, index=progress.index + 1, speed_m_s=item.speed_m_s)
             continue
+        name = f"{item.kind} #{item.seq}"
+        here = item.kind is Kind.LOITER and item.lat_deg is None
+        if progress.target_ned is None and progress.brake_from_m_s is None and here and brakes_first(
+                nav, brake_decel_m_s2):
+            progress = replace(progress, brake_from_m_s=nav.surge_m_s, braking_since_s=now_s,
+                               heading_rad=nav.heading_rad)
+        if progress.brake_from_m_s is not None:
+            surge = braking_surge(progress.brake_from_m_s, progress.braking_since_s, nav, now_s, brake_decel_m_s2)
+            if surge is not None:
+                return (Setpoint(step_index=item.seq, step_name=name, neutral=False, surge_m_s=surge,
+                                 heading_rad=progress.heading_rad), progress, tuple(events))
+            progress = replace(progress, brake_from_m_s=None, target_ned=stopping_point(nav, stopping_decel_m_s2),
+                               arrived_s=None, leg_start_ned=progress.leg_start_ned or (nav.north_m, nav.east_m))
         if progress.target_ned is None:    # entering the item
             progress = replace(progress, target_ned=_target(item, nav, home), arrived_s=None,
                                leg_start_ned=progress.leg_start_ned or (nav.north_m, nav.east_m))
         target = progress.target_ned
-        name = f"{item.kind} #{item.seq}"
         if progress.arrived_s is None:
             dist = math.hypot(target[0] - nav.north_m, target[1] - nav.east_m)
             radius = item.radius_m or acceptance_radius_m
@@ -265,16 +283,18 @@ class PlanGuide:
     def active(self) -> bool:
         return self.override is not None or self.mission is not None
 
-    def setpoint(self, nav: NavEstimate, now_s: float, lookahead_m: float, acceptance_radius_m: float) -> Setpoint:
+    def setpoint(self, nav: NavEstimate, now_s: float, lookahead_m: float, acceptance_radius_m: float,
+                 stopping_decel_m_s2: float = 0.0, brake_decel_m_s2: float = 0.0) -> Setpoint:
         if self.override is not None:
             sp, self.override_progress, _ = plan_setpoint(self.override, self.override_progress, nav, now_s,
                                                           lookahead_m, acceptance_radius_m, self.default_speed_m_s,
-                                                          self.home)
+                                                          self.home, stopping_decel_m_s2, brake_decel_m_s2)
             return replace(sp, step_index=-2, step_name="go to" if self.override.items[0].lat_deg else "hold")
         if self.mission is None:
             return Setpoint()
         sp, self.progress, ev = plan_setpoint(self.mission, self.progress, nav, now_s, lookahead_m,
-                                              acceptance_radius_m, self.default_speed_m_s, self.home)
+                                              acceptance_radius_m, self.default_speed_m_s, self.home,
+                                              stopping_decel_m_s2, brake_decel_m_s2)
         self.events.extend(ev)
         return sp
 

@@ -1,6 +1,8 @@
 """The autopilot's mission -> the companion's guidance (pure): what is flown, what is skipped and why."""
 import math
 
+import pytest
+
 from companion.estimation import NavEstimate
 from companion.mission_plan import Kind, PlanProgress, convert, plan_setpoint
 from companion.mission_protocol import Item
@@ -68,3 +70,28 @@ def test_the_approach_never_asks_the_boat_to_slow_faster_than_it_does():
     fast = NavEstimate(x=(16.0, 0.0, 1.5, 0.0), heading_rad=0.0, origin=(LAT0, LON0))   # 4 m out at 1.5 m/s
     sp, _, _ = plan_setpoint(plan, PlanProgress(), fast, 0.0, 8.0, 3.0, 1.5, None)
     assert abs(sp.surge_m_s - 1.2) < 1e-9
+
+
+def test_the_operators_hold_under_way_brakes_first_then_holds_where_the_boat_stops():
+    """The ground station's hold (a loiter here) with the controller's brake_decel_m_s2: as a mission's
+    hold: here step, the surge set-point falls at it and the hold is taken where the boat comes to
+    rest (its stopping point at stopping_decel_m_s2); without it, or entered at rest, held at once."""
+    from companion.mission_plan import hold_here_plan
+    plan = hold_here_plan()
+    args = (8.0, 3.0, 1.0, None, 0.2, 0.2)    # lookahead, acceptance, speed, home, stopping, braking
+
+    def nav(n, vn):
+        return NavEstimate(x=(n, 0.0, vn, 0.0), heading_rad=0.0, origin=(LAT0, LON0))
+    sp, pr, _ = plan_setpoint(plan, PlanProgress(), nav(0.0, 1.0), 10.0, *args)
+    assert sp.hold_north_m is None and sp.surge_m_s == 1.0 and sp.heading_rad == 0.0
+    sp, pr, _ = plan_setpoint(plan, pr, nav(2.0, 0.9), 12.5, *args)
+    assert sp.surge_m_s == 0.5 and sp.hold_north_m is None
+    sp, pr, _ = plan_setpoint(plan, pr, nav(6.0, 0.3), 16.0, *args)      # the ramp is over, the boat not yet
+    assert sp.surge_m_s == 0.0
+    sp, pr, ev = plan_setpoint(plan, pr, nav(7.0, 0.04), 20.0, *args)   # at rest: held where it is
+    assert sp.surge_m_s is None and sp.hold_north_m == pytest.approx(7.0 + 0.04 * 0.04 / 0.4)
+    assert [e.seq for e in ev] == [0]
+    sp, pr, _ = plan_setpoint(plan, pr, nav(7.5, 0.2), 21.0, *args)
+    assert sp.hold_north_m == pytest.approx(7.0, abs=0.01)
+    at_once, _, _ = plan_setpoint(plan, PlanProgress(), nav(0.0, 1.0), 10.0, 8.0, 3.0, 1.0, None)
+    assert at_once.hold_north_m == 0.0 and at_once.surge_m_s is None
