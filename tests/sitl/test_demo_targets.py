@@ -145,3 +145,42 @@ def test_arriving_under_way_it_brakes_and_holds_where_it_stops_without_running_p
                                                                                             within_from_s, p95_m)
         astern_s, past_m, within_from_s, _ = _arrival(at_once, seed)
         assert astern_s > 5.0 and past_m > 2.0 and within_from_s > 18.0, (seed, astern_s, past_m, within_from_s)
+
+
+def test_the_operators_hold_under_way_brakes_too():
+    """The ground station's hold (PlanGuide's loiter here, as QGroundControl's pause sends it) at
+    1 m/s, seed 1: 0.33 m past the point where the boat came to rest, no full astern, within 0.5 m
+    from 11.7 s on.  Held at once where it was (brake_decel_m_s2 0): 5.2 m past, full astern 7.6 s,
+    back within 0.5 m after 42 s."""
+    from dataclasses import replace
+
+    from companion.mission_plan import PlanGuide, hold_here_plan
+    from companion.pipeline import Pipeline
+    v = load_vehicle("mu_asv")
+    mission = parse_mission({"name": "a", "steps": [{"name": "run", "duration_s": 160, "surge_m_s": 1.0,
+                                                     "heading_deg": 0}]}, "test")
+    figures = {}
+    for brake in (0.2, 0.0):
+        cfg = load_controller(DEMOS["mu_asv"]["controller"])
+        cfg = replace(cfg, guidance=replace(cfg.guidance, brake_decel_m_s2=brake))
+
+        class OperatorHolds(Pipeline):
+            def tick(self, nav, now_s, dt):
+                if now_s >= 40.0 and self.guide is None:    # the operator's hold after 40 s at 1 m/s
+                    self.guide = PlanGuide(1.0)
+                    self.guide.goto(hold_here_plan())
+                return super().tick(nav, now_s, dt)
+        x0 = [0.0] * 8
+        x0[4] = 1.0
+        tr = run_closed_loop(v, v, cfg, mission, EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=1,
+                             initial_state=x0, sensors=SensorNoise(), link=LinkImpairment(delay_ticks=2, seed=1),
+                             pipeline=OperatorHolds(v, cfg, mission))
+        k, sp = tr.t >= 40.0, tr.setpoints[-1]
+        d, t = np.hypot(tr.state[k, 0] - sp.hold_north_m, tr.state[k, 1] - sp.hold_east_m), tr.t[k] - 40.0
+        out = np.flatnonzero(d > 0.5)
+        figures[brake] = (float(np.max(tr.state[k, 0] - sp.hold_north_m)), float(np.sum(tr.pwm[k, 0] <= 1101) / 50.0),
+                          float(t[out[-1]]) if len(out) else 0.0)
+    past_m, astern_s, within_from_s = figures[0.2]
+    assert past_m < 0.5 and astern_s <= 1.0 and within_from_s < 15.0, figures
+    past_m, astern_s, within_from_s = figures[0.0]
+    assert past_m > 4.0 and astern_s > 5.0 and within_from_s > 30.0, figures
