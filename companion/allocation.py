@@ -319,8 +319,8 @@ class ForceAllocator:
             u = u_cmd[i]
             if self._has_lead:
                 u = _clip(s + (u - s) * lead[i], lo[i], hi[i])
-            f = demand[i] + (u - demand[i]) * follow
-            if abs(u) < dead_zone[i] and not (follow > 0.0 and u * f > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i]):
+            f = demand[i] + (u - demand[i]) * follow     # stays 0 with the filter off (follow 0)
+            if abs(u) < dead_zone[i] and not (u * f > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i]):
                 u = 0.0   # under the zone: dropped, unless its low-pass (the steady need) is past half of it
             u_cmd[i] = u
             new_state.append(s + (u - s) * decay[i])

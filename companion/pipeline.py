@@ -150,13 +150,14 @@ class Pipeline:
             self.allocator = PatternAllocator(model_vehicle)
         else:
             self.model = PhysicalModel.from_vehicle(model_vehicle)
-            self.allocator = ForceAllocator(model_vehicle, controller.station.actuator_time_constant_s,
-                                            controller.station.lateral_weight, controller.station.thruster_dead_zone,
-                                            controller.station.rudder_min_speed_m_s,
-                                            controller.station.fast_response_time_s,
-                                            controller.station.steering_priority,
-                                            controller.station.fin_response_time_s,
-                                            controller.station.thruster_dead_zone_demand_s)
+            st = controller.station
+            self.allocator = ForceAllocator(model_vehicle, response_time_s=st.actuator_time_constant_s,
+                                            sway_weight=st.lateral_weight, dead_zone=st.thruster_dead_zone,
+                                            rudder_min_speed_m_s=st.rudder_min_speed_m_s,
+                                            fast_response_time_s=st.fast_response_time_s,
+                                            steering_priority=st.steering_priority,
+                                            fin_response_time_s=st.fin_response_time_s,
+                                            dead_zone_demand_s=st.thruster_dead_zone_demand_s)
         self.guide = None   # set-points from the ground station (runtime.operator's PlanGuide) when active
         self.reset()
 

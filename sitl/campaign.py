@@ -100,33 +100,32 @@ class Ideal(NamedEnum):
     CURRENT = "current"
 
 
+# per part, the case's fields it sets
+TAKEN_OUT = {Ideal.SENSORS: {"gps_noise_scale": 0.0, "attitude_noise_scale": 0.0},
+             Ideal.DELAY: {"delay_ticks_each_way": 0},
+             Ideal.PLANT: {"mass_scale": 1.0, "drag_scale": 1.0, "thrust_scale": 1.0},
+             Ideal.WAVES: {"wave_hs_m": 0.0}, Ideal.WIND: {"wind_m_s": 0.0}, Ideal.CURRENT: {"current_m_s": 0.0}}
+
+
 def parse_ideal(text: str) -> frozenset[Ideal]:
     """``--ideal``'s comma-separated parts; ValueError naming the allowed ones."""
     parts = [p.strip() for p in text.split(",") if p.strip()]
-    allowed = ", ".join(i.value for i in Ideal)
-    unknown = [p for p in parts if p not in {i.value for i in Ideal}]
+    allowed = [i.value for i in Ideal]
+    unknown = [p for p in parts if p not in allowed]
     if unknown or not parts:
         raise ValueError(f"--ideal {text!r}: {'unknown ' + ', '.join(unknown) if unknown else 'nothing given'} "
-                         f"(allowed: {allowed}, comma-separated)")
+                         f"(allowed: {', '.join(allowed)}, comma-separated)")
     return frozenset(Ideal(p) for p in parts)
+
+
+def ideal_names(ideal: frozenset[Ideal]) -> list[str]:
+    """What the records, the store's header and the table say was taken out (sorted, strings)."""
+    return sorted(map(str, ideal))
 
 
 def idealised(case: Case, ideal: frozenset[Ideal]) -> Case:
     """The drawn case with ``ideal``'s parts taken away (the other draws kept as they were)."""
-    kw: dict = {}
-    if Ideal.SENSORS in ideal:
-        kw.update(gps_noise_scale=0.0, attitude_noise_scale=0.0)
-    if Ideal.DELAY in ideal:
-        kw.update(delay_ticks_each_way=0)
-    if Ideal.PLANT in ideal:
-        kw.update(mass_scale=1.0, drag_scale=1.0, thrust_scale=1.0)
-    if Ideal.WAVES in ideal:
-        kw.update(wave_hs_m=0.0)
-    if Ideal.WIND in ideal:
-        kw.update(wind_m_s=0.0)
-    if Ideal.CURRENT in ideal:
-        kw.update(current_m_s=0.0)
-    return replace(case, **kw)
+    return replace(case, **{k: v for part in ideal for k, v in TAKEN_OUT[part].items()})
 
 
 def draw_cases(vehicle: str, n: int, seed: int = 0, delay_s: float = 0.1,
@@ -385,7 +384,7 @@ def run_campaign(vehicles: list[str], n: int, seed: int = 0, workers: int | None
         db = ResultsStore(store, {"store": "sitl campaign", "vehicles": list(vehicles), "n": n, "seed": seed,
                                   "inputs": inputs_digest(vehicles),
                                   # only when given: a store of the drawn cases written before --ideal resumes
-                                  **({"ideal": sorted(map(str, ideal))} if ideal else {})})
+                                  **({"ideal": ideal_names(ideal)} if ideal else {})})
         stats.chunks_resumed = db.chunks_read
     todo = [c for c in cases if db is None or (c.vehicle, c.index) not in db.records]
     stats.cases_resumed = len(cases) - len(todo)
@@ -440,7 +439,7 @@ def summary(records: list[dict]) -> dict:
 
 
 def text_summary(summ: dict, wall_s: float, ideal: frozenset[Ideal] = frozenset()) -> str:
-    lines = [f"ideal: {', '.join(sorted(map(str, ideal)))} taken out of every case (--ideal): not the campaign's "
+    lines = [f"ideal: {', '.join(ideal_names(ideal))} taken out of every case (--ideal): not the campaign's "
              "figures"] if ideal else []
     lines += [f"{'vehicle':<12}{'task':<9}{'cases':>6}{'passed':>8}{'rate':>7}{'PWM std':>9}  failed checks"]
     for v, s in summ.items():
@@ -512,7 +511,7 @@ def cmd_campaign(n: int, vehicles: list[str], as_json: bool, out_dir: str | None
               f"ran {stats.cases_run} on {stats.engine}", file=sys.stderr)
     summ = summary(records)
     strict = json.loads(json.dumps(records, default=float).replace("Infinity", "null").replace("NaN", "null"))
-    head = {"ideal": sorted(map(str, ideal))}
+    head = {"ideal": ideal_names(ideal)}
     if as_json:
         print(json.dumps({**head, "summary": summ, "wall_s": round(wall, 1), "records": strict}, indent=1))
     else:
