@@ -80,10 +80,14 @@ class ActuatorState(NamedTuple):
     """What the allocator carries from tick to tick, per actuator."""
     thrust: tuple[float, ...]   # the modelled output after its lag (thrust N, fin moment N m; 0 for rudders)
     demand: tuple[float, ...]   # the command low-passed over dead_zone_demand_s (0 when that is off)
+    # how long a neutral thruster's command has been past its zone, s (-1: running; () before the first tick)
+    waiting_s: tuple[float, ...] = ()
 
 
 # a command under the dead zone is given when its low-pass is past this share of the zone, with its sign
 DEMAND_SHARE = 0.5
+# ... and one past this many zones starts a neutral thruster at once, without dead_zone_start_s's wait
+START_NOW_SHARE = 1.5
 
 SURGE_ONLY = np.array([1.0, 0.0, 0.0, 0.0])   # weights on (X, Y, N, K): the slow thrusters serve surge alone
 
@@ -113,7 +117,8 @@ class ForceAllocator:
 
     def __init__(self, vehicle: Vehicle, response_time_s: float = 1.0, sway_weight: float = 1.0,
                  dead_zone: float = 0.0, rudder_min_speed_m_s: float = 0.0, fast_response_time_s: float = 0.0,
-                 steering_priority: float = 0.5, fin_response_time_s: float = 0.0, dead_zone_demand_s: float = 0.0):
+                 steering_priority: float = 0.5, fin_response_time_s: float = 0.0, dead_zone_demand_s: float = 0.0,
+                 dead_zone_start_s: float = 0.0):
         self.vehicle = vehicle
         self.steering_priority = steering_priority
         self.rudder_min_speed_m_s = rudder_min_speed_m_s
@@ -154,6 +159,12 @@ class ForceAllocator:
         # wind's yaw moment, a calm lake's drift) is given, not left to grow to the zone's edge and
         # pulse across it (on the mu_asv's bow: 13-23 starts a second in 2 m/s across the bow)
         self.dead_zone_demand_s = dead_zone_demand_s
+        # a neutral thruster starts on a small command (past the zone, under START_NOW_SHARE of it)
+        # only once that command has lasted dead_zone_start_s: the sensor noise lifts the led bow's
+        # command past the zone for a tick or two at a time, each a start that gives no thrust
+        # (the 0.3 s T200 barely turns in 20 ms): 4.0-4.4 starts a second holding in the demo's
+        # sea, 87-90 % of the time neutral, pulses of 1.5 ticks on average
+        self.dead_zone_start_s = dead_zone_start_s
         self.slow = self.lags > response_time_s
         # the fast thrusters' lead: their lag shortened to fast_response_time_s (0: left as it is);
         # the roll fins' to fin_response_time_s (apart: leading a propeller as hard as the fins
@@ -183,7 +194,7 @@ class ForceAllocator:
 
     def initial_state(self) -> ActuatorState:
         zeros = (0.0,) * len(self.kinds)
-        return ActuatorState(zeros, zeros)
+        return ActuatorState(zeros, zeros, zeros)
 
     def _b(self, surge_m_s: float) -> np.ndarray:
         b = self.b_static.copy()
@@ -314,7 +325,8 @@ class ForceAllocator:
                     u_all[i] = x
         lead, dead_zone, to_pwm, demand = self._lead, self._dead_zone, self._to_pwm, state.demand
         follow = dt / (self.dead_zone_demand_s + dt) if self.dead_zone_demand_s > 0.0 else 0.0
-        new_state, new_demand, pwm = [], [], []
+        new_state, new_demand, new_wait, pwm = [], [], [], []
+        waiting, start_s = state.waiting_s or (0.0,) * len(ts), self.dead_zone_start_s
         for i, s in enumerate(ts):
             u = u_cmd[i]
             if self._has_lead:
@@ -322,11 +334,21 @@ class ForceAllocator:
             f = demand[i] + (u - demand[i]) * follow     # stays 0 with the filter off (follow 0)
             if abs(u) < dead_zone[i] and not (u * f > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i]):
                 u = 0.0   # under the zone: dropped, unless its low-pass (the steady need) is past half of it
+            w = 0.0
+            if u != 0.0:
+                w = -1.0   # running
+                if start_s > 0.0 and waiting[i] >= 0.0 and abs(u) < START_NOW_SHARE * dead_zone[i]:
+                    w = waiting[i] + dt   # neutral, and a small command: it starts once it has lasted start_s
+                    if w < start_s - 1e-9:
+                        u = 0.0
+                    else:
+                        w = -1.0
+            new_wait.append(w)
             u_cmd[i] = u
             new_state.append(s + (u - s) * decay[i])
             new_demand.append(f)
             pwm.append(to_pwm[i](u))
-        new_state = ActuatorState(tuple(new_state), tuple(new_demand))
+        new_state = ActuatorState(tuple(new_state), tuple(new_demand), tuple(new_wait))
         achieved, limits = [], {}
         for d, t, row in zip(DOFS, tau, b_rows):
             given_now = given_later = 0.0   # per DOF: what the modelled actuators give now, and once they arrive

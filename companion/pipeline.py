@@ -157,7 +157,8 @@ class Pipeline:
                                             fast_response_time_s=st.fast_response_time_s,
                                             steering_priority=st.steering_priority,
                                             fin_response_time_s=st.fin_response_time_s,
-                                            dead_zone_demand_s=st.thruster_dead_zone_demand_s)
+                                            dead_zone_demand_s=st.thruster_dead_zone_demand_s,
+                                            dead_zone_start_s=st.thruster_dead_zone_start_s)
         self.guide = None   # set-points from the ground station (runtime.operator's PlanGuide) when active
         self.reset()
 

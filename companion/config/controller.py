@@ -145,6 +145,12 @@ class StationKeeping:
                                                     "sign: the zone drops the noise, not a steady small need "
                                                     "(left to build up to the zone's edge, that pulses the "
                                                     "thruster on and off); 0 = every command under it dropped")
+    thruster_dead_zone_start_s: float = number(0.0, 1.0, default=0.0,
+                                               doc="a neutral thruster starts on a command past thruster_dead_zone "
+                                                   "(but under 1.5 times it) only once that command has lasted this "
+                                                   "long: the sensor noise lifts a small command past the zone "
+                                                   "for a tick or two, each a start that gives no thrust; a "
+                                                   "larger command starts it at once; 0 = at once")
     weathervane_time_constant_s: float = number(0.0, 600.0, default=0.0,
                                                 doc="station keeping with the bow along the force the position "
                                                     "loops need (low-passed over this); 0 = hold the step's heading")

@@ -26,8 +26,8 @@ SECTIONS = (("surge", "SURGE"), ("sway", "SWAY"), ("yaw_rate", "YAWR"), ("roll_r
             ("station.along", "ALONG"), ("station.lateral", "LATP"), ("station.seed002", "S002"),
             ("station", "STN"), ("guidance", "GUID"))
 NOT_LIVE = {"station": ("actuator_time_constant_s", "fast_response_time_s", "fin_response_time_s",
-                        "thruster_dead_zone", "thruster_dead_zone_demand_s", "rudder_min_speed_m_s",
-                        "lateral_weight", "steering_priority")}
+                        "thruster_dead_zone", "thruster_dead_zone_demand_s", "thruster_dead_zone_start_s",
+                        "rudder_min_speed_m_s", "lateral_weight", "steering_priority")}
 SHORT = {"observer_bandwidth_rad_s": "OBS_BW", "observer_order": "OBS_ORD", "observer_filter_s": "OBS_FILT",
          "measurement_filter_s": "FILT_S", "coupling_filter_s": "CPL_FILT",
          "integral_per_s": "INT", "reference_time_constant_s": "REF_TC", "gain_per_s": "GAIN",

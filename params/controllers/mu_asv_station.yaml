@@ -130,6 +130,17 @@ source: >
   20 % loss the small commands it gives are noisy, heading p95 0.66 / 1.81 / 0.96 -> 1.94 / 1.67 /
   2.35 deg (seeds 1-3; 1.0 s: 1.28 / 1.63 / 2.16; 2.0 s: 0.81 / 2.07 / 1.22; three quarters of
   the zone instead of half: 1.17 / 1.78 / 2.13, but the light wind's p95 0.43 deg).
+  thruster_dead_zone_start_s 0.06: the sensors' noise, led x2 to the bow, still lifted its command
+  past the zone for a tick or two at a time, each a start that gave no thrust (the 0.3 s T200
+  barely turns in 20 ms): holding in the demo test's sea the bow was neutral 87-90 % of the time
+  and started 4.0-4.4 times a second, pulses of 1.5 ticks.  A neutral bow now starts on a command
+  under 1.5 zones only once it has lasted 0.06 s (three ticks); a larger one starts it at once.
+  The demo test's mission (seeds 1 / 2): bow starts holding 4.4 / 4.0 -> 1.7 / 1.3 a second, its
+  mean |PWM change| 9.1 / 8.3 -> 3.8 / 2.9 us a tick, at 1 m/s 3.2 / 3.4 -> 0.9 / 0.7 starts; hold
+  p95 0.35 / 0.16 m as before, heading p95 0.82 / 0.68 -> 0.88 / 0.80 deg.  Campaign (seed 1):
+  heading 53 of 66, station 12 of 67, as before.  160 ms each way and 20 % loss, seeds 1-8:
+  heading p95 median 2.10 -> 1.98 deg.  Starting at once from 2 zones instead of 1.5 cut the starts
+  further (1.1 / 0.8) but lost that link's heading (median 2.55 deg); 0.04 s was no better there.
 surge: {law: dob, eta: 0.05, phi: 0.2, observer_bandwidth_rad_s: 0.3, reference_time_constant_s: 5, measurement_filter_s: 1.0, coupling_filter_s: 2.0}
 yaw_rate: {law: dob, eta: 3.0, phi: 1.0, boundary: sat, observer_bandwidth_rad_s: 1.6, observer_filter_s: 0.05, prediction_s: 0.16}
 heading: {gain_per_s: 0.8, max_yaw_rate_deg_s: 20}
@@ -146,6 +157,7 @@ station:
   weathervane_reference_force_n: 5.0
   thruster_dead_zone: 0.02
   thruster_dead_zone_demand_s: 0.3
+  thruster_dead_zone_start_s: 0.06
   lateral_weight: 0.05
 navigation: {accel_std_m_s2: 0.2}
 guidance: {stopping_decel_m_s2: 0.2, brake_decel_m_s2: 0.2}

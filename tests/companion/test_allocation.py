@@ -115,10 +115,10 @@ def test_pattern_allocators_float_offsets_are_its_array_offsets_bit_for_bit():
         assert np.array_equal(ours, ref, equal_nan=True) and np.array_equal(np.signbit(ours), np.signbit(ref))
 
 
-def _bow_outputs(demand_s: float, yaw_moments_n_m) -> list[float]:
+def _bow_outputs(demand_s: float, yaw_moments_n_m, start_s: float = 0.0) -> list[float]:
     """The mu_asv's bow thrust over a sequence of yaw-moment commands (2 % dead zone, no lead)."""
     alloc = ForceAllocator(load_vehicle("mu_asv"), response_time_s=2.0, sway_weight=0.05, dead_zone=0.02,
-                           dead_zone_demand_s=demand_s)
+                           dead_zone_demand_s=demand_s, dead_zone_start_s=start_s)
     state, out = alloc.initial_state(), []
     for n_n_m in yaw_moments_n_m:
         res, state = alloc.allocate((0.0, 0.0, n_n_m, 0.0), ("X", "N"), 0.0, state, 0.02)
@@ -144,3 +144,22 @@ def test_a_steady_small_need_under_the_dead_zone_is_given_and_the_noise_is_not()
     big = [3.0 * zone_n * 0.85] * 3
     at_once = _bow_outputs(0.3, big)[0]
     assert at_once == pytest.approx(_bow_outputs(0.0, big)[0]) and at_once == pytest.approx(3.0 * zone_n, rel=1e-3)
+
+
+def test_a_neutral_thruster_starts_on_a_small_command_only_once_it_has_lasted():
+    zone_n = float(ForceAllocator(load_vehicle("mu_asv"), dead_zone=0.02).dead_zone[2])
+    small, large = 1.3 * zone_n * 0.85, 1.6 * zone_n * 0.85    # yaw moments: 1.3 and 1.6 zones of bow thrust
+    # blips of one and two ticks (the noise lifting the led command past the zone) give no start
+    blips = [small, 0.0, small, small, 0.0, -small, 0.0]
+    assert _bow_outputs(0.0, blips, start_s=0.06) == [0.0] * 7
+    assert _bow_outputs(0.0, blips)[0] == pytest.approx(1.3 * zone_n, rel=1e-3)   # without the wait: each a start
+    # lasting three ticks (0.06 s at 50 Hz) it starts on the third, then runs without waiting again,
+    # however small, until the command falls under the zone; then the next start waits once more
+    seq = [small] * 4 + [1.1 * zone_n * 0.85] + [0.0] + [small] * 3
+    out = _bow_outputs(0.0, seq, start_s=0.06)
+    assert out[:2] == [0.0, 0.0] and out[2] == pytest.approx(1.3 * zone_n, rel=1e-3)
+    assert out[4] == pytest.approx(1.1 * zone_n, rel=1e-3) and out[5] == 0.0
+    assert out[6:8] == [0.0, 0.0] and out[8] == pytest.approx(1.3 * zone_n, rel=1e-3)
+    # a command past 1.5 zones (a real need: the waves' yaw) starts it at once
+    assert _bow_outputs(0.0, [large, 0.0, -large], start_s=0.06) == pytest.approx(
+        [1.6 * zone_n, 0.0, -1.6 * zone_n], rel=1e-3)

@@ -30,8 +30,9 @@ def _hold(link: LinkImpairment, seed: int):
 def test_station_keeping_heading_survives_160_ms_each_way_and_20_percent_loss(seed):
     link = LinkImpairment(delay_ticks=8, loss=0.2, heading_noise_deg=0.2, yaw_rate_noise_deg_s=0.3, seed=seed)
     p95_m, p95_deg, _ = _hold(link, seed)
-    # measured 0.43 / 0.35 m, 1.94 / 1.67 deg (seeds 1 / 2); 0.66 / 1.81 deg before the dead zone's
-    # demand filter gave the bow the small commands this lossy link makes noisy (seed 3: 0.96 -> 2.35)
+    # measured 0.43 / 0.35 m, 1.66 / 1.97 deg (seeds 1 / 2); 0.66 / 1.81 deg before the dead zone's
+    # demand filter gave the bow the small commands this lossy link makes noisy (seed 3: 0.96 -> 2.35),
+    # 1.94 / 1.67 before its start wait (seeds 1-8: median 2.10 -> 1.98 deg, the largest 4.44 -> 4.94)
     assert p95_m < 1.0 and p95_deg < 2.0, (p95_m, p95_deg)
 
 
