@@ -80,14 +80,26 @@ class ActuatorState(NamedTuple):
     """What the allocator carries from tick to tick, per actuator."""
     thrust: tuple[float, ...]   # the modelled output after its lag (thrust N, fin moment N m; 0 for rudders)
     demand: tuple[float, ...]   # the command low-passed over dead_zone_demand_s (0 when that is off)
-    # how long a neutral thruster's command has been past its zone, s (-1: running; () before the first tick)
-    waiting_s: tuple[float, ...] = ()
+    waiting_s: tuple[float, ...]   # how long a neutral thruster's small command has lasted (RUNNING: started)
 
 
 # a command under the dead zone is given when its low-pass is past this share of the zone, with its sign
 DEMAND_SHARE = 0.5
 # ... and one past this many zones starts a neutral thruster at once, without dead_zone_start_s's wait
 START_NOW_SHARE = 1.5
+RUNNING = -1.0   # ActuatorState.waiting_s of a thruster that is giving thrust
+
+
+def _start_wait(u: float, waited_s: float, zone: float, start_s: float, dt: float) -> tuple[float, float]:
+    """(the command, the new waiting_s) for a thruster told ``u`` after the dead zone: a neutral one
+    starts on a small command only once it has lasted ``start_s`` (``ForceAllocator.dead_zone_start_s``)."""
+    if u == 0.0:
+        return 0.0, 0.0
+    if waited_s == RUNNING or start_s <= 0.0 or abs(u) >= START_NOW_SHARE * zone:
+        return u, RUNNING
+    waited_s += dt
+    return (u, RUNNING) if waited_s >= start_s - 1e-9 else (0.0, waited_s)
+
 
 SURGE_ONLY = np.array([1.0, 0.0, 0.0, 0.0])   # weights on (X, Y, N, K): the slow thrusters serve surge alone
 
@@ -326,7 +338,7 @@ class ForceAllocator:
         lead, dead_zone, to_pwm, demand = self._lead, self._dead_zone, self._to_pwm, state.demand
         follow = dt / (self.dead_zone_demand_s + dt) if self.dead_zone_demand_s > 0.0 else 0.0
         new_state, new_demand, new_wait, pwm = [], [], [], []
-        waiting, start_s = state.waiting_s or (0.0,) * len(ts), self.dead_zone_start_s
+        waiting, start_s = state.waiting_s, self.dead_zone_start_s
         for i, s in enumerate(ts):
             u = u_cmd[i]
             if self._has_lead:
@@ -334,17 +346,9 @@ class ForceAllocator:
             f = demand[i] + (u - demand[i]) * follow     # stays 0 with the filter off (follow 0)
             if abs(u) < dead_zone[i] and not (u * f > 0.0 and abs(f) >= DEMAND_SHARE * dead_zone[i]):
                 u = 0.0   # under the zone: dropped, unless its low-pass (the steady need) is past half of it
-            w = 0.0
-            if u != 0.0:
-                w = -1.0   # running
-                if start_s > 0.0 and waiting[i] >= 0.0 and abs(u) < START_NOW_SHARE * dead_zone[i]:
-                    w = waiting[i] + dt   # neutral, and a small command: it starts once it has lasted start_s
-                    if w < start_s - 1e-9:
-                        u = 0.0
-                    else:
-                        w = -1.0
-            new_wait.append(w)
+            u, w = _start_wait(u, waiting[i], dead_zone[i], start_s, dt)
             u_cmd[i] = u
+            new_wait.append(w)
             new_state.append(s + (u - s) * decay[i])
             new_demand.append(f)
             pwm.append(to_pwm[i](u))

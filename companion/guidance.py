@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from companion.config.controller import Guidance
 from companion.config.mission import Mission, MissionStep
 from companion.estimation import NavEstimate, lat_lon_to_ned
 from companion.frozen import evolve
@@ -90,18 +91,17 @@ def braking_surge(brake_from_m_s: float, braking_since_s: float, nav: NavEstimat
 
 
 def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstimate, now_s: float,
-                     lookahead_m: float, acceptance_radius_m: float,
-                     stopping_decel_m_s2: float = 0.0,
-                     brake_decel_m_s2: float = 0.0) -> tuple[Setpoint, MissionProgress]:
+                     guidance: Guidance) -> tuple[Setpoint, MissionProgress]:
+    """``guidance``: the controller file's (line of sight, acceptance, stopping and braking)."""
     if progress.done or progress.step_index >= len(mission.steps):
         return Setpoint(), evolve(progress, done=True)
     step = mission.steps[progress.step_index]
     if progress.step_start_s is None:  # entering the step: capture what "here" means
         hold, brake_from = None, None
-        if step.hold == "here" and brakes_first(nav, brake_decel_m_s2):
+        if step.hold == "here" and brakes_first(nav, guidance.brake_decel_m_s2):
             brake_from = nav.surge_m_s    # brake first; the hold is taken where the boat comes to rest
         elif step.hold == "here":     # under way: where it can stop, not where it was (it would run past and back)
-            hold = stopping_point(nav, stopping_decel_m_s2)
+            hold = stopping_point(nav, guidance.stopping_decel_m_s2)
         elif step.north_m is not None or step.east_m is not None:
             hold = (step.north_m or 0.0, step.east_m or 0.0)
         elif step.lat_deg is not None and nav.origin is not None:
@@ -110,8 +110,7 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
                            brake_from_m_s=brake_from, waypoint_index=0, leg_start_ned=(nav.north_m, nav.east_m))
     if now_s - progress.step_start_s >= step.duration_s:
         nxt = evolve(MissionProgress(), step_index=progress.step_index + 1)
-        return mission_setpoint(mission, nxt, nav, now_s, lookahead_m, acceptance_radius_m, stopping_decel_m_s2,
-                                brake_decel_m_s2)
+        return mission_setpoint(mission, nxt, nav, now_s, guidance)
     # one Setpoint per tick, built with all it holds
     index, name = progress.step_index, step.name or f"step {progress.step_index + 1}"
     if step.neutral == "yes":
@@ -122,20 +121,19 @@ def mission_setpoint(mission: Mission, progress: MissionProgress, nav: NavEstima
             return Setpoint(index, name, neutral=True), progress
         wp = step.waypoints[i]
         target = lat_lon_to_ned(wp.lat_deg, wp.lon_deg, nav.origin)
-        if math.hypot(target[0] - nav.north_m, target[1] - nav.east_m) < acceptance_radius_m:
+        if math.hypot(target[0] - nav.north_m, target[1] - nav.east_m) < guidance.acceptance_radius_m:
             progress = evolve(progress, waypoint_index=i + 1, leg_start_ned=target)
-            return mission_setpoint(mission, progress, nav, now_s, lookahead_m, acceptance_radius_m,
-                                    stopping_decel_m_s2, brake_decel_m_s2)
-        heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target, lookahead_m)
+            return mission_setpoint(mission, progress, nav, now_s, guidance)
+        heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target, guidance.lookahead_m)
         return Setpoint(index, name, neutral=False, surge_m_s=step.speed_m_s or 1.0, heading_rad=heading,
                         cross_track_m=cross), progress
     heading = _step_heading(step, progress, nav)
     held_heading = heading if heading is not None else progress.heading_rad
     if progress.brake_from_m_s is not None:
-        surge = braking_surge(progress.brake_from_m_s, progress.step_start_s, nav, now_s, brake_decel_m_s2)
+        surge = braking_surge(progress.brake_from_m_s, progress.step_start_s, nav, now_s, guidance.brake_decel_m_s2)
         if surge is not None:
             return Setpoint(index, name, neutral=False, surge_m_s=surge, heading_rad=held_heading), progress
-        progress = evolve(progress, brake_from_m_s=None, hold_ned=stopping_point(nav, stopping_decel_m_s2))
+        progress = evolve(progress, brake_from_m_s=None, hold_ned=stopping_point(nav, guidance.stopping_decel_m_s2))
     if progress.hold_ned is not None:
         return Setpoint(index, name, neutral=False, hold_north_m=progress.hold_ned[0], hold_east_m=progress.hold_ned[1],
                         heading_rad=held_heading), progress

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from companion.config.controller import Guidance
 from companion.estimation import NavEstimate, lat_lon_to_ned
 from companion.guidance import Setpoint, braking_surge, brakes_first, line_of_sight, stopping_point
 from companion.mission_protocol import Item
@@ -178,13 +179,12 @@ def current_seq(plan: Plan, progress: PlanProgress) -> int:
     return plan.items[progress.index].seq
 
 
-def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: float, lookahead_m: float,
-                  acceptance_radius_m: float, default_speed_m_s: float, home: tuple[float, float] | None,
-                  stopping_decel_m_s2: float = 0.0, brake_decel_m_s2: float = 0.0
+def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: float, guidance: Guidance,
+                  default_speed_m_s: float, home: tuple[float, float] | None
                   ) -> tuple[Setpoint, PlanProgress, tuple[Reached, ...]]:
-    """``stopping_decel_m_s2``, ``brake_decel_m_s2``: the controller's guidance, for a loiter here
-    (the operator's hold, a LOITER at 0/0) entered under way: it brakes on the speed loop first and
-    holds where the boat comes to rest, as a mission's hold: here step does (``guidance.py``)."""
+    """``guidance``: the controller file's.  Its stopping and braking decelerations serve a loiter
+    here (the operator's hold, a LOITER at 0/0) entered under way: it brakes on the speed loop first
+    and holds where the boat comes to rest, as a mission's hold: here step does (``guidance.py``)."""
     events: list[Reached] = []
     for _ in range(len(plan.items) + 1):   # DO items and reached points advance within one tick
         if progress.done or progress.index >= len(plan.items):
@@ -200,25 +200,28 @@ def plan_setpoint(plan: Plan, progress: PlanProgress, nav: NavEstimate, now_s: f
         name = f"{item.kind} #{item.seq}"
         here = item.kind is Kind.LOITER and item.lat_deg is None
         if progress.target_ned is None and progress.brake_from_m_s is None and here and brakes_first(
-                nav, brake_decel_m_s2):
+                nav, guidance.brake_decel_m_s2):
             progress = replace(progress, brake_from_m_s=nav.surge_m_s, braking_since_s=now_s,
                                heading_rad=nav.heading_rad)
         if progress.brake_from_m_s is not None:
-            surge = braking_surge(progress.brake_from_m_s, progress.braking_since_s, nav, now_s, brake_decel_m_s2)
+            surge = braking_surge(progress.brake_from_m_s, progress.braking_since_s, nav, now_s,
+                                  guidance.brake_decel_m_s2)
             if surge is not None:
                 return (Setpoint(step_index=item.seq, step_name=name, neutral=False, surge_m_s=surge,
                                  heading_rad=progress.heading_rad), progress, tuple(events))
-            progress = replace(progress, brake_from_m_s=None, target_ned=stopping_point(nav, stopping_decel_m_s2),
-                               arrived_s=None, leg_start_ned=progress.leg_start_ned or (nav.north_m, nav.east_m))
+            progress = replace(progress, brake_from_m_s=None, arrived_s=None,
+                               target_ned=stopping_point(nav, guidance.stopping_decel_m_s2),
+                               leg_start_ned=progress.leg_start_ned or (nav.north_m, nav.east_m))
         if progress.target_ned is None:    # entering the item
             progress = replace(progress, target_ned=_target(item, nav, home), arrived_s=None,
                                leg_start_ned=progress.leg_start_ned or (nav.north_m, nav.east_m))
         target = progress.target_ned
         if progress.arrived_s is None:
             dist = math.hypot(target[0] - nav.north_m, target[1] - nav.east_m)
-            radius = item.radius_m or acceptance_radius_m
+            radius = item.radius_m or guidance.acceptance_radius_m
             if dist > radius:
-                heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target, lookahead_m)
+                heading, cross = line_of_sight(nav.north_m, nav.east_m, progress.leg_start_ned, target,
+                                               guidance.lookahead_m)
                 if math.hypot(target[0] - progress.leg_start_ned[0], target[1] - progress.leg_start_ned[1]) < 1e-6:
                     heading, cross = math.atan2(target[1] - nav.east_m, target[0] - nav.north_m), 0.0
                 speed = progress.speed_m_s or default_speed_m_s
@@ -283,18 +286,15 @@ class PlanGuide:
     def active(self) -> bool:
         return self.override is not None or self.mission is not None
 
-    def setpoint(self, nav: NavEstimate, now_s: float, lookahead_m: float, acceptance_radius_m: float,
-                 stopping_decel_m_s2: float = 0.0, brake_decel_m_s2: float = 0.0) -> Setpoint:
+    def setpoint(self, nav: NavEstimate, now_s: float, guidance: Guidance) -> Setpoint:
         if self.override is not None:
             sp, self.override_progress, _ = plan_setpoint(self.override, self.override_progress, nav, now_s,
-                                                          lookahead_m, acceptance_radius_m, self.default_speed_m_s,
-                                                          self.home, stopping_decel_m_s2, brake_decel_m_s2)
+                                                          guidance, self.default_speed_m_s, self.home)
             return replace(sp, step_index=-2, step_name="go to" if self.override.items[0].lat_deg else "hold")
         if self.mission is None:
             return Setpoint()
-        sp, self.progress, ev = plan_setpoint(self.mission, self.progress, nav, now_s, lookahead_m,
-                                              acceptance_radius_m, self.default_speed_m_s, self.home,
-                                              stopping_decel_m_s2, brake_decel_m_s2)
+        sp, self.progress, ev = plan_setpoint(self.mission, self.progress, nav, now_s, guidance,
+                                              self.default_speed_m_s, self.home)
         self.events.extend(ev)
         return sp
 

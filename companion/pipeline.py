@@ -197,13 +197,10 @@ class Pipeline:
 
     def tick(self, nav: NavEstimate, now_s: float, dt: float):
         """One tick: returns (set-point, PWM per actuator, diagnostics for the log)."""
-        g = self.cfg.guidance
         if self.guide is not None and self.guide.active:   # the autopilot's mission, go-to, hold
-            sp = self.guide.setpoint(nav, now_s, g.lookahead_m, g.acceptance_radius_m, g.stopping_decel_m_s2,
-                                     g.brake_decel_m_s2)
+            sp = self.guide.setpoint(nav, now_s, self.cfg.guidance)
         else:
-            sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, g.lookahead_m,
-                                                 g.acceptance_radius_m, g.stopping_decel_m_s2, g.brake_decel_m_s2)
+            sp, self.progress = mission_setpoint(self.mission, self.progress, nav, now_s, self.cfg.guidance)
         if self.heading_override is not None:
             step, heading = self.heading_override
             if step == sp.step_index and sp.hold_north_m is not None:

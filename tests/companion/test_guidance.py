@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from companion.config.controller import load_controller
+from companion.config.controller import Guidance, load_controller
 from companion.config.mission import parse_mission
 from companion.config.vehicle import load_vehicle
 from companion.estimation import NavEstimate
@@ -25,11 +25,11 @@ def test_steps_follow_their_durations_and_capture_here():
     m = parse_mission({"name": "m", "steps": [{"duration_s": 10, "surge_m_s": 1.0, "heading_deg": "here"},
                                               {"duration_s": 5, "hold": "here", "heading_deg": 0}]}, "m")
     nav = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 0.0, 0.0), heading_rad=0.7)
-    sp, p = mission_setpoint(m, MissionProgress(), nav, 100.0, 8.0, 3.0)
+    sp, p = mission_setpoint(m, MissionProgress(), nav, 100.0, Guidance())
     assert (sp.step_index, sp.surge_m_s, sp.heading_rad) == (0, 1.0, 0.7)
-    sp, p = mission_setpoint(m, p, nav, 110.0, 8.0, 3.0)
+    sp, p = mission_setpoint(m, p, nav, 110.0, Guidance())
     assert sp.step_index == 1 and (sp.hold_north_m, sp.hold_east_m) == (3.0, 4.0)
-    sp, p = mission_setpoint(m, p, nav, 115.0, 8.0, 3.0)
+    sp, p = mission_setpoint(m, p, nav, 115.0, Guidance())
     assert sp.neutral and p.done
 
 
@@ -54,9 +54,9 @@ def test_a_hold_here_entered_under_way_holds_where_the_boat_can_stop():
     from companion.guidance import stopping_point
     m = parse_mission({"name": "m", "steps": [{"duration_s": 60, "hold": "here", "heading_deg": 0}]}, "m")
     under_way = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 0.6, 0.8), heading_rad=0.9)   # 1 m/s
-    sp, _ = mission_setpoint(m, MissionProgress(), under_way, 100.0, 8.0, 3.0, stopping_decel_m_s2=0.2)
+    sp, _ = mission_setpoint(m, MissionProgress(), under_way, 100.0, Guidance(stopping_decel_m_s2=0.2))
     assert (sp.hold_north_m, sp.hold_east_m) == pytest.approx((3.0 + 0.6 * 2.5, 4.0 + 0.8 * 2.5))
-    sp, _ = mission_setpoint(m, MissionProgress(), under_way, 100.0, 8.0, 3.0)      # the default: 0
+    sp, _ = mission_setpoint(m, MissionProgress(), under_way, 100.0, Guidance())      # the default: 0
     assert (sp.hold_north_m, sp.hold_east_m) == (3.0, 4.0)
     at_rest = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 0.02, -0.01))
     assert stopping_point(at_rest, 0.2) == pytest.approx((3.0, 4.0), abs=0.002)    # GPS noise moves it ~mm
@@ -69,7 +69,6 @@ def test_the_pipeline_hands_its_controllers_stopping_decel_to_guidance():
     ahead of a boat at 1 m/s north; a file without the setting holds where the step began."""
     from dataclasses import replace
 
-    from companion.config.controller import Guidance
     from companion.pipeline import Pipeline
     m = parse_mission({"name": "m", "steps": [{"duration_s": 60, "hold": "here", "heading_deg": 0}]}, "m")
     under_way = NavEstimate(origin=(35.0, 139.8), x=(3.0, 4.0, 1.0, 0.0), heading_rad=0.0, yaw_rate_rad_s=0.0)
@@ -92,7 +91,7 @@ def test_a_hold_here_entered_under_way_brakes_on_the_speed_loop_then_holds_where
     the hold starts at once."""
     from companion.guidance import BRAKE_SETTLE_MAX_S
     m = parse_mission({"name": "m", "steps": [{"duration_s": 100, "hold": "here", "heading_deg": 10}]}, "m")
-    args = (8.0, 3.0, 0.2, 0.2)     # lookahead, acceptance, stopping 0.2 m/s^2, braking 0.2 m/s^2
+    args = (Guidance(stopping_decel_m_s2=0.2, brake_decel_m_s2=0.2),)
 
     def nav(n, vn):
         return NavEstimate(origin=(35.0, 139.8), x=(n, 0.0, vn, 0.0), heading_rad=0.0)

@@ -3,6 +3,7 @@ import math
 
 import pytest
 
+from companion.config.controller import Guidance
 from companion.estimation import NavEstimate
 from companion.mission_plan import Kind, PlanProgress, convert, plan_setpoint
 from companion.mission_protocol import Item
@@ -37,7 +38,7 @@ def _nav(n, e, heading_deg=0.0):
 def test_waypoint_then_loiter_time_then_the_end_holds_station():
     plan = convert([_it(0, 16, LAT0, LON0), _it(1, 178, p2=1.5, frame=2), _it(2, 16, LAT0 + 20 * M_LAT, LON0, p2=2.0),
                     _it(3, 19, LAT0 + 20 * M_LAT, LON0, p1=10.0)])
-    args = (8.0, 3.0, 1.0, None)
+    args = (Guidance(), 1.0, None)
     sp, pr, ev = plan_setpoint(plan, PlanProgress(), _nav(0.0, 0.0), 0.0, *args)
     assert sp.step_index == 2 and sp.surge_m_s == 1.5 and ev == ()
     assert sp.cross_track_m == 0.0 and abs(sp.heading_rad) < 1e-6  # first leg: straight at it from where it is
@@ -55,11 +56,11 @@ def test_waypoint_then_loiter_time_then_the_end_holds_station():
 def test_rtl_goes_home_and_slows_down_to_hold_there():
     plan = convert([_it(0, 16, LAT0, LON0), _it(1, 20)])
     home = (LAT0 + 10 * M_LAT, LON0)
-    sp, pr, _ = plan_setpoint(plan, PlanProgress(), _nav(30.0, 0.0, 180.0), 0.0, 8.0, 3.0, 2.0, home)
+    sp, pr, _ = plan_setpoint(plan, PlanProgress(), _nav(30.0, 0.0, 180.0), 0.0, Guidance(), 2.0, home)
     assert sp.surge_m_s == 2.0 and abs(math.degrees(sp.heading_rad)) == 180.0
-    sp, pr, _ = plan_setpoint(plan, pr, _nav(14.0, 0.0, 180.0), 1.0, 8.0, 3.0, 2.0, home)
+    sp, pr, _ = plan_setpoint(plan, pr, _nav(14.0, 0.0, 180.0), 1.0, Guidance(), 2.0, home)
     assert abs(sp.surge_m_s - 4.0 / 8.0) < 0.01                # 4 m out: distance / 8 s
-    sp, pr, ev = plan_setpoint(plan, pr, _nav(11.0, 0.0, 180.0), 2.0, 8.0, 3.0, 2.0, home)
+    sp, pr, ev = plan_setpoint(plan, pr, _nav(11.0, 0.0, 180.0), 2.0, Guidance(), 2.0, home)
     assert [e.seq for e in ev] == [1] and abs(sp.hold_north_m - 10.0) < 0.01 and sp.surge_m_s is None
 
 
@@ -68,7 +69,7 @@ def test_the_approach_never_asks_the_boat_to_slow_faster_than_it_does():
     the approach's set-point stays within 0.3 m/s under the surge."""
     plan = convert([_it(0, 16, LAT0, LON0), _it(1, 17, LAT0 + 20 * M_LAT, LON0)])
     fast = NavEstimate(x=(16.0, 0.0, 1.5, 0.0), heading_rad=0.0, origin=(LAT0, LON0))   # 4 m out at 1.5 m/s
-    sp, _, _ = plan_setpoint(plan, PlanProgress(), fast, 0.0, 8.0, 3.0, 1.5, None)
+    sp, _, _ = plan_setpoint(plan, PlanProgress(), fast, 0.0, Guidance(), 1.5, None)
     assert abs(sp.surge_m_s - 1.2) < 1e-9
 
 
@@ -78,7 +79,7 @@ def test_the_operators_hold_under_way_brakes_first_then_holds_where_the_boat_sto
     rest (its stopping point at stopping_decel_m_s2); without it, or entered at rest, held at once."""
     from companion.mission_plan import hold_here_plan
     plan = hold_here_plan()
-    args = (8.0, 3.0, 1.0, None, 0.2, 0.2)    # lookahead, acceptance, speed, home, stopping, braking
+    args = (Guidance(stopping_decel_m_s2=0.2, brake_decel_m_s2=0.2), 1.0, None)    # guidance, speed, home
 
     def nav(n, vn):
         return NavEstimate(x=(n, 0.0, vn, 0.0), heading_rad=0.0, origin=(LAT0, LON0))
@@ -93,5 +94,5 @@ def test_the_operators_hold_under_way_brakes_first_then_holds_where_the_boat_sto
     assert [e.seq for e in ev] == [0]
     sp, pr, _ = plan_setpoint(plan, pr, nav(7.5, 0.2), 21.0, *args)
     assert sp.hold_north_m == pytest.approx(7.0, abs=0.01)
-    at_once, _, _ = plan_setpoint(plan, PlanProgress(), nav(0.0, 1.0), 10.0, 8.0, 3.0, 1.0, None)
+    at_once, _, _ = plan_setpoint(plan, PlanProgress(), nav(0.0, 1.0), 10.0, Guidance(), 1.0, None)
     assert at_once.hold_north_m == 0.0 and at_once.surge_m_s is None

@@ -110,23 +110,37 @@ def test_rudder_and_skid_steer_demos_meet_every_target(vehicle):
         prev_heading = s["heading_deg"]
 
 
-def _arrival(cfg, seed: int):
-    """40 s at 1 m/s, then hold: here in the demo's sea: (full astern s, m past the point, s from the
-    step's start after which the boat stays within 0.5 m of the point it holds, p95 after 60 s)."""
+UNDER_WAY = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]   # at 1 m/s north
+
+
+def _under_way(cfg, mission, seed: int, pipeline=None):
+    """The mu_asv from 1 m/s in the demo test's sea (5 m/s, Hs 0.2 m), lockstep, with sensor noise."""
     v = load_vehicle("mu_asv")
-    steps = [{"name": "run", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 0},
-             {"name": "hold", "duration_s": 120, "hold": "here", "heading_deg": 0}]
-    mission = parse_mission({"name": "a", "steps": steps}, "test")
-    x0 = [0.0] * 8
-    x0[4] = 1.0
-    tr = run_closed_loop(v, v, cfg, mission, EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=seed,
-                         initial_state=x0, sensors=SensorNoise(), link=LinkImpairment(delay_ticks=2, seed=seed))
-    k = np.flatnonzero([sp.step_index == 1 for sp in tr.setpoints])
+    return run_closed_loop(v, v, cfg, mission, EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=seed,
+                           initial_state=UNDER_WAY, sensors=SensorNoise(),
+                           link=LinkImpairment(delay_ticks=2, seed=seed), pipeline=pipeline)
+
+
+def _arrival_figures(tr, k, rate_hz: float):
+    """Over the ticks ``k`` of a hold entered under way, against the point held at the end: (mains full
+    astern s, m past the point, s from the hold's start after which the boat stays within 0.5 m of it,
+    the distance from it per tick, the time per tick)."""
     sp, t = tr.setpoints[k[-1]], tr.t[k] - tr.t[k[0]]
     d = np.hypot(tr.state[k, 0] - sp.hold_north_m, tr.state[k, 1] - sp.hold_east_m)
     out = np.flatnonzero(d > 0.5)
-    return (float(np.sum(tr.pwm[k, 0] <= 1101) / cfg.rate_hz), float(np.max(tr.state[k, 0] - sp.hold_north_m)),
-            float(t[out[-1]]) if len(out) else 0.0, float(np.percentile(d[t >= HOLD_SETTLE_S], 95)))
+    return (float(np.sum(tr.pwm[k, 0] <= 1101) / rate_hz), float(np.max(tr.state[k, 0] - sp.hold_north_m)),
+            float(t[out[-1]]) if len(out) else 0.0, d, t)
+
+
+def _arrival(cfg, seed: int):
+    """40 s at 1 m/s, then hold: here in the demo's sea: (full astern s, m past the point, s from the
+    step's start after which the boat stays within 0.5 m of the point it holds, p95 after 60 s)."""
+    steps = [{"name": "run", "duration_s": 40, "surge_m_s": 1.0, "heading_deg": 0},
+             {"name": "hold", "duration_s": 120, "hold": "here", "heading_deg": 0}]
+    tr = _under_way(cfg, parse_mission({"name": "a", "steps": steps}, "test"), seed)
+    astern_s, past_m, within_from_s, d, t = _arrival_figures(
+        tr, np.flatnonzero([sp.step_index == 1 for sp in tr.setpoints]), cfg.rate_hz)
+    return astern_s, past_m, within_from_s, float(np.percentile(d[t >= HOLD_SETTLE_S], 95))
 
 
 def test_arriving_under_way_it_brakes_and_holds_where_it_stops_without_running_past_and_back():
@@ -156,30 +170,22 @@ def test_the_operators_hold_under_way_brakes_too():
 
     from companion.mission_plan import PlanGuide, hold_here_plan
     from companion.pipeline import Pipeline
-    v = load_vehicle("mu_asv")
+
+    class OperatorHolds(Pipeline):
+        def tick(self, nav, now_s, dt):
+            if now_s >= 40.0 and self.guide is None:    # the operator's hold after 40 s at 1 m/s
+                self.guide = PlanGuide(1.0)
+                self.guide.goto(hold_here_plan())
+            return super().tick(nav, now_s, dt)
     mission = parse_mission({"name": "a", "steps": [{"name": "run", "duration_s": 160, "surge_m_s": 1.0,
                                                      "heading_deg": 0}]}, "test")
     figures = {}
     for brake in (0.2, 0.0):
         cfg = load_controller(DEMOS["mu_asv"]["controller"])
         cfg = replace(cfg, guidance=replace(cfg.guidance, brake_decel_m_s2=brake))
-
-        class OperatorHolds(Pipeline):
-            def tick(self, nav, now_s, dt):
-                if now_s >= 40.0 and self.guide is None:    # the operator's hold after 40 s at 1 m/s
-                    self.guide = PlanGuide(1.0)
-                    self.guide.goto(hold_here_plan())
-                return super().tick(nav, now_s, dt)
-        x0 = [0.0] * 8
-        x0[4] = 1.0
-        tr = run_closed_loop(v, v, cfg, mission, EnvironmentConfig(wind_speed_m_s=5.0, wave_hs_m=0.2), seed=1,
-                             initial_state=x0, sensors=SensorNoise(), link=LinkImpairment(delay_ticks=2, seed=1),
-                             pipeline=OperatorHolds(v, cfg, mission))
-        k, sp = tr.t >= 40.0, tr.setpoints[-1]
-        d, t = np.hypot(tr.state[k, 0] - sp.hold_north_m, tr.state[k, 1] - sp.hold_east_m), tr.t[k] - 40.0
-        out = np.flatnonzero(d > 0.5)
-        figures[brake] = (float(np.max(tr.state[k, 0] - sp.hold_north_m)), float(np.sum(tr.pwm[k, 0] <= 1101) / 50.0),
-                          float(t[out[-1]]) if len(out) else 0.0)
+        tr = _under_way(cfg, mission, 1, pipeline=OperatorHolds(load_vehicle("mu_asv"), cfg, mission))
+        astern_s, past_m, within_from_s, _, _ = _arrival_figures(tr, np.flatnonzero(tr.t >= 40.0), cfg.rate_hz)
+        figures[brake] = (past_m, astern_s, within_from_s)
     past_m, astern_s, within_from_s = figures[0.2]
     assert past_m < 0.5 and astern_s <= 1.0 and within_from_s < 15.0, figures
     past_m, astern_s, within_from_s = figures[0.0]
